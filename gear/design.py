@@ -1,0 +1,92 @@
+"""Design parameters of a strain wave gear and the quantities derived from them.
+
+Lengths in mm, angles in radians (the case file holds degrees; gear.case converts).
+Conventions: z along the gear axis; at wave-generator angle 0 the major axis lies along
++x; flexspline tooth 0 and circular-spline tooth space 0 are centred on +x; angles are
+counter-clockwise.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+#: The article's empirical rule xi_f0 = K_a K_i cbrt(Z_f) holds for these ratios |i|.
+ARTICLE_RATIO_RANGE = (45.0, 100.0)
+ARTICLE_K_I = 0.59
+ARTICLE_K_A = {20.0: 1.0}
+
+WAVE_SHAPES = ("cosine", "elliptical", "double_eccentric")
+
+
+@dataclass(frozen=True)
+class ToothSpec:
+    """Tooth proportions of one gear, as coefficients of the module.
+
+    profile_shift: xi (the rack reference line is moved xi*m away from the gear body);
+    addendum_coef: h_a*; tip_clearance_coef: c* of the generating tool, so that the
+    dedendum is (h_a* + c*) m; tool_tip_radius_coef: rho*/m of the generating tool tip.
+    """
+
+    profile_shift: float
+    addendum_coef: float
+    tip_clearance_coef: float
+    tool_tip_radius_coef: float = 0.38
+
+
+@dataclass(frozen=True)
+class GearDesign:
+    """A strain wave gear candidate (flexspline external, circular spline internal)."""
+
+    module_mm: float
+    pressure_angle_rad: float
+    teeth_flexspline: int
+    teeth_circular: int
+    wave_number: int
+    flexspline: ToothSpec
+    circular_spline: ToothSpec
+    wave_shape: str = "cosine"
+    radial_deformation_mm: float = 0.3
+    rim_thickness_mm: float = 0.6
+    face_width_mm: float = 5.0
+    #: Neutral-line radius of the undeformed flexspline; None = root radius - rim/2.
+    neutral_radius_mm: float | None = None
+    shift_correction: float = 0.0
+    extra: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def xi_f(self) -> float:
+        """Final flexspline profile shift xi_f = xi_f0 + delta xi_f."""
+        return self.flexspline.profile_shift + self.shift_correction
+
+    @property
+    def xi_c(self) -> float:
+        return self.circular_spline.profile_shift
+
+    @property
+    def ratio(self) -> float:
+        """Reduction ratio i = Z_f / (Z_f - Z_c) (circular spline fixed; negative = reversal)."""
+        return self.teeth_flexspline / (self.teeth_flexspline - self.teeth_circular)
+
+    def pitch_radius_mm(self, teeth: int) -> float:
+        return 0.5 * self.module_mm * teeth
+
+    def with_shift_correction(self, delta_xi_f: float) -> "GearDesign":
+        return replace(self, shift_correction=float(delta_xi_f))
+
+
+def article_flexspline_shift(teeth_flexspline: int, pressure_angle_deg: float,
+                             ratio: float) -> float:
+    """The article's initial flexspline shift, as its table uses it: xi_f0 = K_a K_i cbrt(Z_f).
+
+    The article prints cbrt(2 i / 3), but its own table value 3.2684 is 0.59 * cbrt(170);
+    cbrt(2 * 85 / 3) * 0.59 would be 2.266. K_a = 1 for 20 degrees, K_i = 0.59 for
+    45 <= |i| <= 100 (the only values the article gives).
+    """
+    k_a = ARTICLE_K_A.get(round(pressure_angle_deg, 6))
+    if k_a is None:
+        raise ValueError(f"the article's rule has K_a only for pressure angles {list(ARTICLE_K_A)} deg")
+    lo, hi = ARTICLE_RATIO_RANGE
+    if not lo <= abs(ratio) <= hi:
+        raise ValueError(f"the article's rule has K_i only for {lo:g} <= |i| <= {hi:g}")
+    return k_a * ARTICLE_K_I * float(np.cbrt(teeth_flexspline))

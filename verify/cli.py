@@ -1,0 +1,52 @@
+"""The `swg` command line. Exit codes: 0 success, 1 a margin check failed, 2 bad input
+or a failed computation (one-line reason on stderr, no traceback)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from gear.errors import DesignError, InputError
+
+from .gap_command import add_correct_arguments, add_gap_arguments, run_correct, run_gap
+
+EXIT_OK, EXIT_MARGIN, EXIT_ERROR = 0, 1, 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="swg", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("gap", help="rigid-geometry clearance along the engagement zone")
+    add_gap_arguments(p)
+    p.set_defaults(run=run_gap)
+    p = sub.add_parser("correct", help="search the profile-shift correction delta xi_f")
+    add_correct_arguments(p)
+    p.set_defaults(run=run_correct)
+    return parser
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    errors: list[type[BaseException]] = [InputError, DesignError]
+    try:
+        from fe.errors import FEError
+        errors.append(FEError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except _user_errors() as err:
+        print(f"swg {args.command}: error: {err}", file=sys.stderr)
+        return EXIT_ERROR
+    except BrokenPipeError:
+        return EXIT_OK
+    except KeyboardInterrupt:
+        print(f"swg {args.command}: interrupted", file=sys.stderr)
+        return EXIT_ERROR
+
+
+if __name__ == "__main__":
+    sys.exit(main())
