@@ -13,7 +13,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import tomli_w
 
@@ -76,6 +76,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "addendum_coef": Key(float, low=0.0, low_open=True, high=2.0),
         "tip_clearance_coef": Key(float, low=0.0, high=2.0),
         "tool_tip_radius_coef": Key(float, 0.38, low=0.0, high=1.0),
+        "tip_rounding_coef": Key(float, 0.1, low=0.0, high=0.5),
     },
     "wave_generator": {
         "shape": Key(str, "cosine", choices=WAVE_SHAPES),
@@ -90,6 +91,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "positions": Key(int, 210, low=3, high=100000),
     },
 }
+
+
+#: Keys whose absence means "use the documented default rule".
+OPTIONAL_KEYS = {"flexspline": frozenset({"neutral_radius_mm"})}
 
 
 @dataclass(frozen=True)
@@ -110,30 +115,34 @@ class CaseFile:
     path: Path | None = None
 
 
-def _validated(raw: dict, section: str) -> dict[str, Any]:
-    table = raw.get(section, {})
-    schema = SCHEMA[section]
+def validate_table(table: Any, section: str, schema: dict[str, Key],
+                   optional: frozenset[str] = frozenset()) -> dict[str, Any]:
+    """Check a table against its schema: known keys, types, ranges; fill defaults.
+
+    Keys in `optional` without a default may be absent (value None); other keys without a
+    default are required. Errors name the dotted key `section.key`.
+    """
     if not isinstance(table, dict):
         raise InputError(section, table, "must be a table")
     out = {}
     for key, value in table.items():
         path = f"{section}.{key}"
-        if isinstance(value, dict) and f"{section}.{key}" in SCHEMA:
-            continue
         if key not in schema:
             raise InputError(path, value, f"unknown key; allowed: {', '.join(schema)}")
         out[key] = schema[key].check(path, value)
     for key, spec in schema.items():
         if key not in out:
-            if spec.default is None and not _optional(section, key):
+            if spec.default is None and key not in optional:
                 raise InputError(f"{section}.{key}", None, "is required")
             out[key] = spec.default
     return out
 
 
-def _optional(section: str, key: str) -> bool:
-    """Keys whose absence means 'use the documented default rule'."""
-    return (section, key) == ("flexspline", "neutral_radius_mm")
+def _validated(raw: dict, section: str) -> dict[str, Any]:
+    table = raw.get(section, {})
+    if isinstance(table, dict):       # sub-tables such as [gear.flexspline] are checked on their own
+        table = {k: v for k, v in table.items() if not (isinstance(v, dict) and f"{section}.{k}" in SCHEMA)}
+    return validate_table(table, section, SCHEMA[section], OPTIONAL_KEYS.get(section, frozenset()))
 
 
 def parse_case(raw: dict, path: Path | None = None) -> CaseFile:
@@ -173,7 +182,8 @@ def parse_case(raw: dict, path: Path | None = None) -> CaseFile:
         flexspline=ToothSpec(xi_f0, fs["addendum_coef"], fs["tip_clearance_coef"],
                              fs["tool_tip_radius_coef"]),
         circular_spline=ToothSpec(cs["profile_shift"], cs["addendum_coef"],
-                                  cs["tip_clearance_coef"], cs["tool_tip_radius_coef"]),
+                                  cs["tip_clearance_coef"], cs["tool_tip_radius_coef"],
+                                  cs["tip_rounding_coef"]),
         wave_shape=wg["shape"], radial_deformation_mm=wg["radial_deformation_mm"],
         rim_thickness_mm=rim["rim_thickness_mm"], face_width_mm=rim["face_width_mm"],
         neutral_radius_mm=rim["neutral_radius_mm"],
@@ -229,6 +239,7 @@ def case_to_toml(case: CaseFile, name: str | None = None,
                 "addendum_coef": d.circular_spline.addendum_coef,
                 "tip_clearance_coef": d.circular_spline.tip_clearance_coef,
                 "tool_tip_radius_coef": d.circular_spline.tool_tip_radius_coef,
+                "tip_rounding_coef": d.circular_spline.tip_rounding_coef,
             },
         },
         "wave_generator": {"shape": d.wave_shape,

@@ -104,6 +104,32 @@ class ArcCurve(ProfileCurve):
 
 
 @dataclass(frozen=True)
+class RoundingArcCurve(ProfileCurve):
+    """Circular arc of radius rho about (cx, cy), angle about its centre from a0 to a1 (rad):
+    an edge rounding between two profile curves."""
+
+    kind: str
+    centre_x_mm: float
+    centre_y_mm: float
+    radius_mm: float
+    angle0_rad: float
+    angle1_rad: float
+
+    def _angle(self, t):
+        return self.angle0_rad + (self.angle1_rad - self.angle0_rad) * t
+
+    def _point(self, t):
+        a = self._angle(t)
+        return np.column_stack([self.centre_x_mm + self.radius_mm * np.cos(a),
+                                self.centre_y_mm + self.radius_mm * np.sin(a)])
+
+    def _tangent(self, t):
+        a = self._angle(t)
+        k = self.radius_mm * (self.angle1_rad - self.angle0_rad)
+        return k * np.column_stack([-np.sin(a), np.cos(a)])
+
+
+@dataclass(frozen=True)
 class InvoluteCurve(ProfileCurve):
     """Involute of the base circle r_b, as polar angle theta(R) = sign * (psi_b - inv alpha_R).
 

@@ -25,13 +25,16 @@ class ToothSpec:
 
     profile_shift: xi (the rack reference line is moved xi*m away from the gear body);
     addendum_coef: h_a*; tip_clearance_coef: c* of the generating tool, so that the
-    dedendum is (h_a* + c*) m; tool_tip_radius_coef: rho*/m of the generating tool tip.
+    dedendum is (h_a* + c*) m; tool_tip_radius_coef: rho*/m of the generating tool tip;
+    tip_rounding_coef: radius / m of the rounding of the tooth's tip edges (used for the
+    internal circular spline, whose sharp tip corner would otherwise face the flexspline).
     """
 
     profile_shift: float
     addendum_coef: float
     tip_clearance_coef: float
     tool_tip_radius_coef: float = 0.38
+    tip_rounding_coef: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -74,13 +74,24 @@ class MeshingPair:
         return self.place_points(phi_rad, np.array([left, [left[0], -left[1]]]))
 
     def corner_clearance_mm(self, phi_rad: np.ndarray) -> np.ndarray:
-        """Signed clearance (k, 2) of the left/right tip corners along the common normal."""
+        """Signed clearance (k, 2) of the left/right tip corners along the common normal.
+
+        On the involute flank c = r_bc (psi_c(R) - side theta); where a tip rounding of radius
+        rho replaces the flank (corner radius below the flank's end), c = |P - centre| - rho.
+        """
         corners = self.tip_corners(phi_rad)
         radius = np.hypot(corners[..., 0], corners[..., 1])
         theta = np.arctan2(corners[..., 1], corners[..., 0])
         psi = self.circular.half_space_angle_rad(radius)
         side = np.array([1.0, -1.0])
-        return self.circular.base_radius_mm * (psi - side * theta)
+        clearance = self.circular.base_radius_mm * (psi - side * theta)
+        rounding = self.circular.tip_rounding
+        if rounding is not None:
+            centre = np.array([rounding.centre_x_mm, rounding.centre_y_mm])
+            centres = np.stack([centre, centre * np.array([1.0, -1.0])])       # left, right
+            on_rounding = np.linalg.norm(corners - centres, axis=-1) - rounding.radius_mm
+            clearance = np.where(radius < self.circular.flank_end_radius_mm, on_rounding, clearance)
+        return clearance
 
     def exit_angle_rad(self) -> float:
         """Angle where both tip corners have left the circular-spline tip circle."""

@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .curves import ArcCurve, InvoluteCurve, ProfileCurve, TrochoidFilletCurve
+from .curves import ArcCurve, InvoluteCurve, ProfileCurve, RoundingArcCurve, TrochoidFilletCurve
 from .design import GearDesign
 from .errors import DesignError
 from .involute import half_angle, inv
@@ -30,6 +30,9 @@ def mirror(curve: ProfileCurve) -> ProfileCurve:
     """The curve mirrored about the x axis (the other flank of a symmetric tooth)."""
     if isinstance(curve, ArcCurve):
         return replace(curve, theta0_rad=-curve.theta0_rad, theta1_rad=-curve.theta1_rad)
+    if isinstance(curve, RoundingArcCurve):
+        return replace(curve, centre_y_mm=-curve.centre_y_mm, angle0_rad=-curve.angle0_rad,
+                       angle1_rad=-curve.angle1_rad)
     return replace(curve, side=-curve.side)
 
 
@@ -118,6 +121,17 @@ class CircularSplineSection:
     def pitch_angle_rad(self) -> float:
         return 2.0 * np.pi / self.teeth
 
+    @property
+    def flank_end_radius_mm(self) -> float:
+        """Radius where the involute flank ends toward the tip (r_tip, or above it when rounded)."""
+        return float(self.half_pitch_curves[1].r1_mm)
+
+    @property
+    def tip_rounding(self) -> RoundingArcCurve | None:
+        """The rounding of the left tip edge of tooth space 0, if any."""
+        curve = self.half_pitch_curves[2]
+        return curve if isinstance(curve, RoundingArcCurve) else None
+
     def half_space_angle_rad(self, radius_mm: np.ndarray | float) -> np.ndarray:
         """Half space angle psi_c(R) = psi_cb - inv(alpha_R) on the involute flank."""
         return half_angle(radius_mm, self.base_radius_mm, self.half_angle_base_rad)
@@ -188,6 +202,31 @@ def flexspline_section(design: GearDesign) -> FlexsplineSection:
         half_angle_base_rad=psi_b, half_pitch_curves=tuple(curves))
 
 
+def _rounded_internal_tip(r_b: float, psi_b: float, r_root: float, r_tip: float, rho: float,
+                          teeth: int) -> tuple[InvoluteCurve, tuple[ProfileCurve, ...]]:
+    """Flank, tip rounding and tip arc of an internal tooth whose tip edge is rounded by rho.
+
+    The rounding circle lies in the tooth, tangent to the tip circle (centre at radius
+    r_tip + rho) and to the flank: points at normal distance rho from an involute lie on the
+    involute of the same base circle turned by rho / r_b, so the centre's polar angle is
+    psi(r_tip + rho) + rho / r_b. The flank ends at the centre's projection onto it.
+    """
+    r_c = r_tip + rho
+    theta_c = float(half_angle(r_c, r_b, psi_b)) + rho / r_b
+    centre = r_c * np.array([np.cos(theta_c), np.sin(theta_c)])
+    if theta_c >= np.pi / teeth:
+        raise DesignError(f"circular spline tip rounding {rho:.4g} mm is wider than the tooth tip")
+    extended = InvoluteCurve("flank", r_b, psi_b, r_root, r_tip, side=1)
+    foot, _ = extended.project(centre[None, :])
+    r_foot = float(np.hypot(*foot[0]))
+    flank = InvoluteCurve("flank", r_b, psi_b, r_root, r_foot, side=1)
+    a0 = float(np.arctan2(*(foot[0] - centre)[::-1]))
+    a1 = theta_c + np.pi                     # the tip-circle tangency, towards the axis
+    a1 = a0 + np.angle(np.exp(1j * (a1 - a0)))
+    rounding = RoundingArcCurve("tip", float(centre[0]), float(centre[1]), rho, a0, a1)
+    return flank, (rounding, ArcCurve("tip", r_tip, theta_c, np.pi / teeth))
+
+
 def circular_spline_section(design: GearDesign) -> CircularSplineSection:
     """Internal circular-spline space 0 on +x (rack-equivalent construction, see module doc)."""
     m, alpha, z = design.module_mm, design.pressure_angle_rad, design.teeth_circular
@@ -206,11 +245,13 @@ def circular_spline_section(design: GearDesign) -> CircularSplineSection:
         raise DesignError("circular spline tooth space closes below its root circle")
     if psi_tip >= np.pi / z:
         raise DesignError("circular spline teeth are pointed at their tip circle")
-    curves = (
-        ArcCurve("root", r_root, 0.0, psi_root),
-        InvoluteCurve("flank", r_b, psi_b, r_root, r_tip, side=1),
-        ArcCurve("tip", r_tip, psi_tip, np.pi / z),
-    )
+    rho = spec.tip_rounding_coef * m
+    flank = InvoluteCurve("flank", r_b, psi_b, r_root, r_tip, side=1)
+    if rho > 0.0:
+        flank, tip_curves = _rounded_internal_tip(r_b, psi_b, r_root, r_tip, rho, z)
+    else:
+        tip_curves = (ArcCurve("tip", r_tip, psi_tip, np.pi / z),)
+    curves = (ArcCurve("root", r_root, 0.0, psi_root), flank, *tip_curves)
     return CircularSplineSection(
         teeth=z, module_mm=m, profile_shift=x, pitch_radius_mm=r, base_radius_mm=r_b,
         r_tip_mm=r_tip, r_root_mm=r_root, half_angle_base_rad=psi_b, half_pitch_curves=curves)

@@ -8,6 +8,8 @@ import sys
 from gear.errors import DesignError, InputError
 
 from .gap_command import add_correct_arguments, add_gap_arguments, run_correct, run_gap
+from .sweep import add_sweep_arguments, run_sweep
+from .verify_command import add_mesh_arguments, add_verify_arguments, run_mesh, run_verify
 
 EXIT_OK, EXIT_MARGIN, EXIT_ERROR = 0, 1, 2
 
@@ -21,17 +23,23 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("correct", help="search the profile-shift correction delta xi_f")
     add_correct_arguments(p)
     p.set_defaults(run=run_correct)
+    p = sub.add_parser("mesh", help="mesh the flexspline rim (results/<name>/mesh.vtu)")
+    add_mesh_arguments(p)
+    p.set_defaults(run=run_mesh)
+    p = sub.add_parser("verify", help="FE contact verification of the design (exit 1 if a margin fails)")
+    add_verify_arguments(p)
+    p.set_defaults(run=run_verify)
+    p = sub.add_parser("sweep", help="run many candidates varying case keys (table and plots)")
+    add_sweep_arguments(p)
+    p.set_defaults(run=run_sweep)
     return parser
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
     errors: list[type[BaseException]] = [InputError, DesignError]
-    try:
-        from fe.errors import FEError
-        errors.append(FEError)
-    except ImportError:
-        pass
-    return tuple(errors)
+    from fe.errors import FEError
+    from mesh.errors import MeshQualityError
+    return tuple(errors + [FEError, MeshQualityError])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -39,12 +39,13 @@ def test_corner_clearance_equals_polygon_distance_to_the_flank(seed_pair):
 
 def test_full_profile_agrees_with_tip_corner_model_where_the_corner_is_critical(seed_design):
     gap = gap_analysis(seed_design, 60)
-    full = full_profile_clearance(seed_design, gap.phi_rad)
+    full = full_profile_clearance(seed_design, gap.phi_rad, spacing_mm=0.0005)
     at_corner = np.array([loc == "flexspline tip corner" for loc in full.location])
     assert at_corner.sum() >= 10
     assert np.max(np.abs(full.clearance_mm[at_corner] - gap.clearance_mm[at_corner])) < 1e-5
-    # the polygon model never reports more clearance than the corners have
-    assert np.all(full.clearance_mm[at_corner] <= gap.clearance_mm[at_corner] + 1e-8)
+    # the polygon model never reports more clearance than the corners have, up to the chord
+    # sag of the 0.03 mm tip rounding, (0.5 um)^2 / (8 x 0.03 mm) = 1e-6 mm
+    assert np.all(full.clearance_mm[at_corner] <= gap.clearance_mm[at_corner] + 2e-6)
 
 
 def test_clearance_is_symmetric_about_the_major_axis(seed_pair):

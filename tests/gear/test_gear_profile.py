@@ -121,11 +121,20 @@ def test_circular_spline_internal_conventions(seed_design):
     cs2 = circular_spline_section(deeper)
     assert cs2.r_root_mm == pytest.approx(cs.r_root_mm + 0.1 * m)
     assert cs2.space_width_mm(25.8) > cs.space_width_mm(25.8)
-    # outline: root arc, flank from root to tip circle, tip arc to the tooth centre
-    ends = [c.evaluate(np.array([0.0, 1.0])) for c in cs.half_pitch_curves]
+    # outline: root arc, flank from the root, tip rounding (0.1 m) tangent to flank and tip
+    # circle, tip arc to the tooth centre
+    curves = cs.half_pitch_curves
+    assert [c.kind for c in curves] == ["root", "flank", "tip", "tip"]
+    ends = [c.evaluate(np.array([0.0, 1.0])) for c in curves]
     assert np.hypot(*ends[1][0]) == pytest.approx(cs.r_root_mm)
-    assert np.hypot(*ends[1][1]) == pytest.approx(cs.r_tip_mm)
-    assert np.arctan2(ends[2][1][1], ends[2][1][0]) == pytest.approx(np.pi / 172)
+    assert cs.r_tip_mm < np.hypot(*ends[1][1]) == pytest.approx(cs.flank_end_radius_mm)
+    assert np.hypot(*ends[2][1]) == pytest.approx(cs.r_tip_mm, abs=1e-12)
+    assert np.arctan2(ends[3][1][1], ends[3][1][0]) == pytest.approx(np.pi / 172)
+    for a, b in zip(curves[1:-1], curves[2:]):
+        ta, tb = a.tangent(1.0)[0], b.tangent(0.0)[0]
+        assert np.allclose(a.evaluate(1.0), b.evaluate(0.0), atol=1e-12)
+        assert abs(ta[0] * tb[1] - ta[1] * tb[0]) / np.linalg.norm(ta) / np.linalg.norm(tb) < 1e-9
+    assert cs.tip_rounding.radius_mm == pytest.approx(0.1 * m)
 
 
 def test_projection_onto_exact_curves_is_accurate(seed_design):

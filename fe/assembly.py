@@ -1,0 +1,251 @@
+"""Isotropic linear elasticity: material, element geometry and stiffness assembly.
+
+The stiffness is K_{(a,i),(b,j)} = sum_q w_q det J_q [lam G_ai G_bj + mu G_aj G_bi
++ mu delta_ij G_a . G_b], with G_a = grad N_a at the quadrature point q (isoparametric map),
+which is B^T D B written without the 6x(3 nn) B matrix. DOFs are node-major:
+dof = 3 node + component. Units: mm, MPa -> K in N/mm.
+
+Everything is vectorized over elements (in cache-sized chunks): straight elements contract
+per-element Jacobian coefficients with a constant reference tensor in one matrix product,
+curved (isoparametric P2) elements sum over quadrature points. The sparse matrix is built
+from one sort of the element node pairs and a bincount per block component
+(:func:`scatter_blocks`); there is no per-element Python loop.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .elements import TET_EDGES, tet_shape
+from .errors import FEInputError
+from .mesh import TetMesh
+from .quadrature import tet_rule
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear-elastic material: Young's modulus (MPa) and Poisson's ratio."""
+
+    youngs_modulus_mpa: float
+    poisson_ratio: float
+
+    def __post_init__(self) -> None:
+        e, nu = self.youngs_modulus_mpa, self.poisson_ratio
+        if not (isinstance(e, (int, float, np.floating, np.integer)) and np.isfinite(e) and e > 0):
+            raise FEInputError("youngs_modulus_mpa", e, "a positive finite number (MPa)")
+        if not (isinstance(nu, (int, float, np.floating, np.integer)) and -1.0 < nu < 0.5):
+            raise FEInputError("poisson_ratio", nu, "a number in (-1, 0.5)")
+
+    @property
+    def lame_lambda(self) -> float:
+        e, nu = self.youngs_modulus_mpa, self.poisson_ratio
+        return e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.youngs_modulus_mpa / (2.0 * (1.0 + self.poisson_ratio))
+
+    def stress(self, strain: np.ndarray) -> np.ndarray:
+        """Stress tensors (..., 3, 3) in MPa from strain tensors (..., 3, 3)."""
+        tr = np.trace(strain, axis1=-2, axis2=-1)[..., None, None]
+        return self.lame_lambda * tr * np.eye(3) + 2.0 * self.shear_modulus * strain
+
+
+def is_curved(mesh: TetMesh) -> bool:
+    """True if any P2 midside node is off the midpoint of its straight edge."""
+    return bool(_curved_mask(mesh.points[mesh.cells].transpose(1, 2, 0)).any())
+
+
+def default_quadrature_order(mesh: TetMesh) -> int:
+    """Default stiffness quadrature degree.
+
+    1 for P1, 2 for straight P2 (both exact), 3 for curved P2: the cofactors of the
+    isoparametric Jacobian are quadratic, so degree 3 integrates int grad N_a dV exactly
+    and the patch test holds on curved meshes.
+    """
+    if mesh.order == 1:
+        return 1
+    return 3 if is_curved(mesh) else 2
+
+
+def element_gradients(mesh: TetMesh, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Physical shape-function gradients at reference points.
+
+    Returns G (m, q, nn, 3) with G[e, q, a] = grad N_a (1/mm) and det J (m, q) (mm^3 per
+    reference volume). Raises FEInputError on an inverted or degenerate element.
+    """
+    _, dref = tet_shape(xi, mesh.order)  # (q, nn, 3)
+    nq, nn = dref.shape[:2]
+    inv, det = _jacobian_soa(mesh.points[mesh.cells].transpose(1, 2, 0), dref)
+    _check_det(det)
+    m = det.shape[1]
+    grads = np.matmul(dref, inv.reshape(nq, 3, 3 * m)).reshape(nq, nn, 3, m)
+    return np.ascontiguousarray(grads.transpose(3, 0, 1, 2)), np.ascontiguousarray(det.T)
+
+
+def _quadrature(mesh: TetMesh, quadrature_order: int | None) -> tuple[np.ndarray, np.ndarray]:
+    degree = default_quadrature_order(mesh) if quadrature_order is None else quadrature_order
+    return tet_rule(degree)
+
+
+def _jacobian_soa(x: np.ndarray, dref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse Jacobians and determinants, elements on the last axis.
+
+    x: node coordinates (nn, 3, m); dref: reference gradients (q, nn, 3). Returns
+    inv (q, 3, 3, m) with inv[q, j, i] = dxi_j / dx_i, and det (q, m).
+    """
+    jac = np.einsum("qaj,aie->qije", dref, x, optimize=True)  # dx_i / dxi_j
+    a, b, c = jac[:, 0], jac[:, 1], jac[:, 2]
+    cof = np.stack([np.cross(b, c, axis=1), np.cross(c, a, axis=1), np.cross(a, b, axis=1)], axis=1)
+    det = np.einsum("qie,qie->qe", a, cof[:, 0])
+    # inverse of J: (J^-1)_{j i} = cof_{i j} / det, cof rows are the cofactor vectors
+    return cof.transpose(0, 2, 1, 3) / det[:, None, None, :], det
+
+
+def _straight_chunk(x: np.ndarray, dref: np.ndarray, w: np.ndarray, lam: float, mu: float,
+                    out: np.ndarray) -> None:
+    """Stiffness of straight elements into ``out`` (9, m, nn^2): K[3 i + j, e, nn a + b].
+
+    J is constant, so with the reference tensor S[k, l, a, b] = sum_q w_q dN_a/dxi_k
+    dN_b/dxi_l (exact for the quadrature), P[i, j, a, b] = det J sum_kl (J^-1)_ki
+    (J^-1)_lj S[k, l, a, b] and K[i, j] = lam P[i, j] + mu P[j, i] + mu delta_ij
+    sum_n P[n, n]. The coefficients are combined first, then contracted with S in one
+    matrix product (9 m x 9) @ (9 x nn^2).
+    """
+    inv, det = _jacobian_soa(x, dref[:1])
+    _check_det(det)
+    nn, m = dref.shape[1], x.shape[-1]
+    S = np.einsum("q,qak,qbl->klab", w, dref, dref)
+    c = np.einsum("kie,lje->ijekl", inv[0] * det[0], inv[0])  # (3, 3, m, 3, 3)
+    np.matmul(_isotropic(c, lam, mu).reshape(9, m, 9), S.reshape(9, nn * nn), out=out)
+
+
+_CURVED_CHUNK = 256  # elements per curved-kernel pass (keeps the batched products in cache)
+
+
+def _curved_chunk(x: np.ndarray, dref: np.ndarray, w: np.ndarray, lam: float, mu: float,
+                  out: np.ndarray) -> None:
+    """Stiffness of curved (isoparametric) elements into ``out`` (9, m, nn^2).
+
+    P[i, j, a, b] = sum_q w_q det J_q G_qai G_qbj with G_qa = J_q^-T grad_ref N_a, one
+    batched (3 nn x q) @ (q x 3 nn) product per element; K as in :func:`_straight_chunk`.
+    """
+    m = x.shape[-1]
+    if m > _CURVED_CHUNK:
+        for start in range(0, m, _CURVED_CHUNK):
+            sl = slice(start, min(start + _CURVED_CHUNK, m))
+            _curved_chunk(np.ascontiguousarray(x[..., sl]), dref, w, lam, mu, out[:, sl])
+        return
+    inv, det = _jacobian_soa(x, dref)
+    _check_det(det)
+    nq, nn = dref.shape[:2]
+    G = np.einsum("qaj,qjie->eqia", dref, inv).reshape(m, nq, 3 * nn)
+    wG = G * (det * w[:, None]).T[:, :, None]
+    P = np.matmul(wG.transpose(0, 2, 1), G).reshape(m, 3, nn, 3, nn).transpose(1, 3, 0, 2, 4)
+    out[...] = _isotropic(P, lam, mu).reshape(9, m, nn * nn)
+
+
+def _isotropic(P: np.ndarray, lam: float, mu: float) -> np.ndarray:
+    """K[i, j] = lam P[i, j] + mu P[j, i] + mu delta_ij sum_n P[n, n] on the leading axes."""
+    K = lam * P
+    K += mu * np.swapaxes(P, 0, 1)
+    tr = mu * (P[0, 0] + P[1, 1] + P[2, 2])
+    for i in range(3):
+        K[i, i] += tr
+    return K
+
+
+def _check_det(det: np.ndarray) -> None:
+    if np.min(det) <= 0.0:
+        raise FEInputError("cells", "elements with det J <= 0",
+                           "positively oriented, non-degenerate tetrahedra (VTK order)")
+
+
+def _curved_mask(x: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Per element (m,): True if a P2 midside node is off its edge midpoint. x: (nn, 3, m)."""
+    if x.shape[0] == 4:
+        return np.zeros(x.shape[-1], dtype=bool)
+    mid = 0.5 * (x[TET_EDGES[:, 0]] + x[TET_EDGES[:, 1]])
+    size = np.abs(x[1] - x[0]).max(axis=0)
+    return np.abs(x[4:] - mid).max(axis=(0, 1)) > rtol * size
+
+
+def element_stiffness(mesh: TetMesh, material: Material, quadrature_order: int | None = None,
+                      chunk: int = 1024) -> np.ndarray:
+    """Element stiffness blocks (3, 3, m, nn, nn) in N/mm: K[i, j, e, a, b] couples
+    component i of local node a with component j of local node b in element e.
+
+    Computed on chunks of ``chunk`` elements (small enough to stay in cache); straight and
+    curved elements take separate kernels (:func:`_straight_chunk`, :func:`_curved_chunk`).
+    """
+    xi, w = _quadrature(mesh, quadrature_order)
+    _, dref = tet_shape(xi, mesh.order)
+    lam, mu = material.lame_lambda, material.shear_modulus
+    nn, m = mesh.cells.shape[1], mesh.n_cells
+    out = np.empty((9, m, nn * nn))
+    for start in range(0, m, chunk):
+        stop = min(start + chunk, m)
+        x = np.ascontiguousarray(mesh.points[mesh.cells[start:stop]].transpose(1, 2, 0))
+        curved = _curved_mask(x)
+        if not curved.any():
+            _straight_chunk(x, dref, w, lam, mu, out[:, start:stop])
+            continue
+        for sel, kernel in ((np.flatnonzero(~curved), _straight_chunk), (np.flatnonzero(curved), _curved_chunk)):
+            if sel.size:
+                part = np.empty((9, sel.size, nn * nn))
+                kernel(np.ascontiguousarray(x[..., sel]), dref, w, lam, mu, part)
+                out[:, start + sel] = part
+    return out.reshape(3, 3, m, nn, nn)
+
+
+def scatter_blocks(cells: np.ndarray, blocks: np.ndarray, n_nodes: int) -> sp.csr_matrix:
+    """Sum element blocks (b, b, m, nn, nn) into a CSR matrix of size (b n_nodes)^2.
+
+    Entry (i, j, e, a, c) goes to row b*cells[e, a] + i, column b*cells[e, c] + j. The node
+    pairs are sorted once; every entry's rank among the unique pairs drives one bincount
+    per block component, and the sorted blocks form a BSR matrix converted to CSR.
+    """
+    bs = blocks.shape[0]
+    keys = (cells[:, :, None] * np.int64(n_nodes) + cells[:, None, :]).ravel()
+    perm = np.argsort(keys)
+    skeys = keys[perm]
+    first = np.concatenate([[True], skeys[1:] != skeys[:-1]])
+    rank = np.empty(keys.size, dtype=np.int64)
+    rank[perm] = np.cumsum(first) - 1
+    ukeys = skeys[first]
+    nb = ukeys.size
+    flat = blocks.reshape(bs * bs, -1)
+    data = np.empty((bs * bs, nb))
+    for k in range(bs * bs):
+        data[k] = np.bincount(rank, weights=flat[k], minlength=nb)
+    brow = ukeys // n_nodes
+    itype = np.int32 if bs * bs * nb < 2**31 else np.int64
+    indptr = np.zeros(n_nodes + 1, dtype=itype)
+    np.cumsum(np.bincount(brow, minlength=n_nodes), out=indptr[1:])
+    indices = (ukeys - brow * n_nodes).astype(itype)
+    if bs == 1:
+        return sp.csr_matrix((data[0], indices, indptr), shape=(n_nodes, n_nodes))
+    blocks_sorted = np.ascontiguousarray(data.T).reshape(nb, bs, bs)
+    return sp.bsr_matrix((blocks_sorted, indices, indptr), shape=(bs * n_nodes, bs * n_nodes)).tocsr()
+
+
+def assemble_stiffness(mesh: TetMesh, material: Material,
+                       quadrature_order: int | None = None) -> sp.csr_matrix:
+    """Global stiffness matrix (n_dofs, n_dofs), CSR, N/mm; node-major DOFs."""
+    if not isinstance(mesh, TetMesh):
+        raise FEInputError("mesh", type(mesh).__name__, "a fe.TetMesh")
+    if not isinstance(material, Material):
+        raise FEInputError("material", type(material).__name__, "a fe.Material")
+    return scatter_blocks(mesh.cells, element_stiffness(mesh, material, quadrature_order), mesh.n_nodes)
+
+
+def assemble_mass(mesh: TetMesh, quadrature_order: int | None = None) -> sp.csr_matrix:
+    """Scalar consistent mass matrix M_ab = int N_a N_b dV (n_nodes, n_nodes), mm^3."""
+    degree = 2 * mesh.order if quadrature_order is None else quadrature_order
+    xi, w = tet_rule(degree)
+    n, _ = tet_shape(xi, mesh.order)
+    _, det = element_gradients(mesh, xi)
+    blocks = ((det * w) @ (n[:, :, None] * n[:, None, :]).reshape(len(w), -1)).reshape(-1, n.shape[1], n.shape[1])
+    return scatter_blocks(mesh.cells, blocks[None, None], mesh.n_nodes)

@@ -1,0 +1,354 @@
+"""Displacement constraints by elimination: u = T q + g.
+
+Every DOF ends up in one of three classes:
+
+* prescribed: u_d = value (``fix``, ``prescribe``); these always take precedence;
+* dependent ("slave"): u_s = sum_m c_sm u_m (``symmetry``, ``tie``, ``periodic``), claimed
+  by the first rule (in call order) that names it;
+* free: the unknowns q.
+
+:meth:`Constraints.build` substitutes chains of dependencies (by repeated composition of the
+affine map u -> A u + b until it references free DOFs only) and returns a
+:class:`ConstraintSet` holding the sparse T (n_dofs x n_free) and g (n_dofs,). The reduced
+matrix T^T K T stays symmetric positive definite when the constraints remove the rigid-body
+modes. Units: mm.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.spatial import cKDTree
+
+from .elements import tri_shape
+from .errors import FEInputError
+from .mesh import TetMesh
+from .surface import face_quadrature
+
+
+@dataclass
+class ConstraintSet:
+    """Result of :meth:`Constraints.build`: u = T q + g.
+
+    T: (n_dofs, n_free) CSR; g: (n_dofs,) mm; free_dofs: (n_free,) the DOFs that are their
+    own unknown; is_selection: True when T only selects the free DOFs (no dependencies).
+    """
+
+    T: sp.csr_matrix
+    g: np.ndarray
+    free_dofs: np.ndarray
+    prescribed_dofs: np.ndarray
+    dependent_dofs: np.ndarray
+    is_selection: bool
+
+    @property
+    def n_dofs(self) -> int:
+        return int(self.T.shape[0])
+
+    @property
+    def n_free(self) -> int:
+        return int(self.T.shape[1])
+
+    def reduce_matrix(self, K: sp.spmatrix) -> sp.csr_matrix:
+        """T^T K T (n_free, n_free), CSR."""
+        K = sp.csr_matrix(K)
+        if self.is_selection:
+            return K[self.free_dofs][:, self.free_dofs].tocsr()
+        TT = self.T.T.tocsr()
+        return (TT @ (K @ self.T)).tocsr()
+
+    def reduce_vector(self, f: np.ndarray) -> np.ndarray:
+        """T^T f for f (n_dofs,) or (n_dofs, k)."""
+        if self.is_selection:
+            return np.asarray(f)[self.free_dofs]
+        return self.T.T @ f
+
+    def expand(self, q: np.ndarray, homogeneous: bool = False) -> np.ndarray:
+        """Full displacement T q + g (or T q when ``homogeneous``), (n_dofs,) or (n_dofs, k)."""
+        u = self.T @ q
+        if homogeneous:
+            return u
+        return u + (self.g if u.ndim == 1 else self.g[:, None])
+
+
+class Constraints:
+    """Builder of displacement constraints on a :class:`~fe.mesh.TetMesh`."""
+
+    def __init__(self, mesh: TetMesh):
+        if not isinstance(mesh, TetMesh):
+            raise FEInputError("mesh", type(mesh).__name__, "a fe.TetMesh")
+        self.mesh = mesh
+        self._prescribed: list[tuple[np.ndarray, np.ndarray]] = []
+        self._rules: list[tuple[str, tuple]] = []
+
+    # -- input helpers --------------------------------------------------------
+    def _nodes(self, nodes, field: str = "nodes") -> np.ndarray:
+        if isinstance(nodes, str):
+            return self.mesh.tag_nodes(nodes)
+        arr = np.atleast_1d(np.asarray(nodes))
+        if arr.ndim != 1 or (arr.size and not np.issubdtype(arr.dtype, np.integer)):
+            raise FEInputError(field, nodes, "a tag name or a 1-D integer array of node indices")
+        if arr.size and (arr.min() < 0 or arr.max() >= self.mesh.n_nodes):
+            raise FEInputError(field, f"indices in [{arr.min()}, {arr.max()}]",
+                               f"node indices in [0, {self.mesh.n_nodes - 1}]")
+        return arr.astype(np.int64)
+
+    @staticmethod
+    def _components(components) -> np.ndarray:
+        comp = np.atleast_1d(np.asarray(components))
+        if comp.ndim != 1 or comp.size == 0 or not np.issubdtype(comp.dtype, np.integer) \
+                or comp.min() < 0 or comp.max() > 2 or np.unique(comp).size != comp.size:
+            raise FEInputError("components", components, "distinct integers from {0, 1, 2}")
+        return comp.astype(np.int64)
+
+    # -- prescribed DOFs ---------------------------------------------------------
+    def fix(self, nodes, components: Sequence[int] = (0, 1, 2), values_mm=0.0) -> "Constraints":
+        """Prescribe u[node, component] = value (mm).
+
+        ``values_mm``: a scalar, one value per node (k,), one per component
+        (len(components),), or (k, len(components)).
+        """
+        nodes = self._nodes(nodes)
+        comp = self._components(components)
+        allowed = f"a scalar, ({nodes.size},), ({comp.size},) or ({nodes.size}, {comp.size})"
+        try:
+            vals = np.asarray(values_mm, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise FEInputError("values_mm", values_mm, allowed) from exc
+        if vals.ndim == 1:
+            vals = vals[:, None] if vals.size == nodes.size else vals[None, :]
+        try:
+            vals = np.broadcast_to(vals, (nodes.size, comp.size))
+        except ValueError as exc:
+            raise FEInputError("values_mm", f"shape {np.shape(values_mm)}", allowed) from exc
+        if not np.all(np.isfinite(vals)):
+            raise FEInputError("values_mm", "non-finite values", "finite displacements in mm")
+        self._prescribed.append(((3 * nodes[:, None] + comp[None, :]).ravel(), vals.ravel().copy()))
+        return self
+
+    def prescribe(self, nodes, displacement_mm, components: Sequence[int] = (0, 1, 2)) -> "Constraints":
+        """Prescribe the listed components of a displacement array (k, 3) at nodes (k,)."""
+        nodes = self._nodes(nodes)
+        disp = np.asarray(displacement_mm, dtype=float)
+        if disp.shape != (nodes.size, 3):
+            raise FEInputError("displacement_mm", f"shape {disp.shape}", f"shape ({nodes.size}, 3)")
+        comp = self._components(components)
+        return self.fix(nodes, comp, disp[:, comp])
+
+    # -- dependent DOFs ------------------------------------------------------------
+    def symmetry(self, tag: str, tol: float = 1e-6) -> "Constraints":
+        """Zero normal displacement n . u = 0 on a flat face tag of any orientation."""
+        fq = face_quadrature(self.mesh, tag, 1)
+        normals = fq.normals.reshape(-1, 3)
+        if normals.shape[0] == 0:
+            raise FEInputError("tag", tag, "a non-empty face tag")
+        n = normals.mean(axis=0)
+        n /= np.linalg.norm(n)
+        spread = np.max(np.linalg.norm(normals - n, axis=1))
+        nodes = self.mesh.tag_nodes(tag)
+        offset = (self.mesh.points[nodes] - self.mesh.points[nodes].mean(axis=0)) @ n
+        size = np.ptp(self.mesh.points[nodes], axis=0).max()
+        if spread > tol or np.max(np.abs(offset)) > tol * max(size, 1.0):
+            raise FEInputError("tag", tag, f"a flat face (normal spread {spread:.2e}, allowed tol {tol})")
+        self._rules.append(("symmetry", (nodes, n)))
+        return self
+
+    def tie(self, slave_tag: str, master_tag: str, tol: float | None = None) -> "Constraints":
+        """Tie the nodes of ``slave_tag`` to the faces of ``master_tag`` (non-matching meshes).
+
+        Each slave node is projected on the closest master face, u_slave = sum_a N_a(xi)
+        u_a. Slave nodes that are nodes of the master faces are skipped. ``tol`` (mm,
+        default 10 % of the mean master edge) bounds the projection distance.
+        """
+        faces = self.mesh.faces(master_tag)
+        slaves = self.mesh.tag_nodes(slave_tag)
+        slaves = slaves[~np.isin(slaves, faces)]
+        if slaves.size == 0:
+            return self
+        xi, fidx, dist = project_on_faces(self.mesh.points, faces, self.mesh.points[slaves])
+        if tol is None:
+            p = self.mesh.points[faces[:, :3]]
+            tol = 0.1 * np.mean(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2))
+        if np.max(dist) > tol:
+            raise FEInputError("slave_tag", slave_tag,
+                               f"nodes within {tol:.3g} mm of {master_tag!r} (max distance {np.max(dist):.3g} mm)")
+        nvals, _ = tri_shape(xi, 1 if faces.shape[1] == 3 else 2)
+        masters = faces[fidx]
+        sdofs = (3 * slaves[:, None] + np.arange(3)).ravel()
+        mdofs = (3 * np.repeat(masters, 3, axis=0) + np.tile(np.arange(3), slaves.size)[:, None])
+        self._rules.append(("mpc", (sdofs, mdofs, np.repeat(nvals, 3, axis=0))))
+        return self
+
+    def periodic(self, pairs_or_tags, rotation, tol: float | None = None) -> "Constraints":
+        """Cyclic constraint u_slave = R u_master.
+
+        ``pairs_or_tags`` is a (k, 2) array of (slave, master) node pairs, or a pair of tag
+        names (slave_tag, master_tag) matched geometrically by x_slave = R x_master within
+        ``tol`` (mm, default 1e-6 of the mesh size). ``rotation`` is a (3, 3) matrix or an
+        angle in radians about the z axis.
+        """
+        R = _rotation(rotation)
+        if isinstance(pairs_or_tags, (tuple, list)) and len(pairs_or_tags) == 2 \
+                and all(isinstance(t, str) for t in pairs_or_tags):
+            pairs = self._match(pairs_or_tags[0], pairs_or_tags[1], R, tol)
+        else:
+            pairs = np.asarray(pairs_or_tags)
+            if pairs.ndim != 2 or pairs.shape[1] != 2 or not np.issubdtype(pairs.dtype, np.integer):
+                raise FEInputError("pairs_or_tags", pairs_or_tags,
+                                   "a (k, 2) integer array of (slave, master) nodes or two tag names")
+            self._nodes(pairs.ravel(), "pairs_or_tags")
+        pairs = pairs[pairs[:, 0] != pairs[:, 1]].astype(np.int64)
+        sdofs = (3 * pairs[:, :1] + np.arange(3)).ravel()
+        mdofs = np.repeat(3 * pairs[:, 1:2] + np.arange(3), 3, axis=0)
+        coef = np.tile(R, (pairs.shape[0], 1))
+        self._rules.append(("mpc", (sdofs, mdofs, coef)))
+        return self
+
+    def _match(self, slave_tag: str, master_tag: str, R: np.ndarray, tol: float | None) -> np.ndarray:
+        slaves = self.mesh.tag_nodes(slave_tag)
+        masters = self.mesh.tag_nodes(master_tag)
+        if tol is None:
+            tol = 1e-6 * max(np.ptp(self.mesh.points, axis=0).max(), 1.0)
+        dist, idx = cKDTree(self.mesh.points[slaves]).query(self.mesh.points[masters] @ R.T)
+        if masters.size != slaves.size or np.max(dist) > tol or np.unique(idx).size != idx.size:
+            raise FEInputError("pairs_or_tags", (slave_tag, master_tag),
+                               f"tags whose nodes match one to one under the rotation within {tol:.3g} mm "
+                               f"(max distance {np.max(dist):.3g} mm, {slaves.size} vs {masters.size} nodes)")
+        return np.column_stack([slaves[idx], masters])
+
+    # -- build -------------------------------------------------------------------
+    def build(self) -> ConstraintSet:
+        """Resolve all constraints into u = T q + g."""
+        n = self.mesh.n_dofs
+        prescribed = np.zeros(n, dtype=bool)
+        values = np.zeros(n)
+        for dofs, vals in self._prescribed:
+            prescribed[dofs] = True
+            values[dofs] = vals
+        claimed = prescribed.copy()
+        rows, cols, data = [], [], []
+        for kind, args in self._rules:
+            if kind == "symmetry":
+                s, m, c = _symmetry_rows(*args, claimed)
+            else:
+                s, m, c = args
+                keep = ~claimed[s]
+                _, first = np.unique(s, return_index=True)
+                once = np.zeros(s.size, dtype=bool)
+                once[first] = True
+                keep &= once
+                s, m, c = s[keep], m[keep], c[keep]
+                selfref = np.any((m == s[:, None]) & (np.abs(c) > 1e-12), axis=1)
+                s, m, c = s[~selfref], m[~selfref], c[~selfref]
+            claimed[s] = True
+            rows.append(np.repeat(s, m.shape[1]))
+            cols.append(m.ravel())
+            data.append(c.ravel())
+        dependent = np.zeros(n, dtype=bool)
+        if rows:
+            dependent[np.concatenate(rows)] = True
+        free = ~(prescribed | dependent)
+        free_dofs = np.flatnonzero(free)
+        if not rows:
+            T = sp.csr_matrix((np.ones(free_dofs.size), (free_dofs, np.arange(free_dofs.size))),
+                              shape=(n, free_dofs.size))
+            return ConstraintSet(T, values, free_dofs, np.flatnonzero(prescribed),
+                                 np.zeros(0, dtype=np.int64), True)
+        A = sp.csr_matrix((np.concatenate(data + [np.ones(free_dofs.size)]),
+                           (np.concatenate(rows + [free_dofs]), np.concatenate(cols + [free_dofs]))),
+                          shape=(n, n))
+        A.sum_duplicates()
+        A = _resolve(A, values, free)
+        b = A[1]
+        T = A[0][:, free_dofs].tocsr()
+        T.eliminate_zeros()
+        selection = T.nnz == free_dofs.size and bool(np.all(T.data == 1.0))
+        return ConstraintSet(T, b, free_dofs, np.flatnonzero(prescribed), np.flatnonzero(dependent), selection)
+
+
+def _resolve(A: sp.csr_matrix, b: np.ndarray, free: np.ndarray, max_iter: int = 40
+             ) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Compose u -> A u + b with itself until A references free DOFs only."""
+    not_free = (~free).astype(float)
+    for _ in range(max_iter):
+        coo = A.tocoo()
+        if not np.any(not_free[coo.col] * (coo.data != 0)):
+            return A, b
+        b = A @ b + b
+        A = (A @ A).tocsr()
+        A.data[np.abs(A.data) < 1e-14] = 0.0
+        A.eliminate_zeros()
+    raise FEInputError("constraints", "cyclic dependencies between tie/periodic/symmetry rules",
+                       "dependency chains that end at free or prescribed DOFs")
+
+
+def _symmetry_rows(nodes: np.ndarray, normal: np.ndarray, claimed: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """u_k = -sum_{j != k} n_j / n_k u_j with k the largest |n_k| among unclaimed components."""
+    dofs = 3 * nodes[:, None] + np.arange(3)
+    score = np.abs(normal)[None, :] * ~claimed[dofs]
+    k = np.argmax(score, axis=1)
+    ok = score[np.arange(nodes.size), k] > 1e-6
+    nodes, k, dofs = nodes[ok], k[ok], dofs[ok]
+    others = np.array([[1, 2], [0, 2], [0, 1]])[k]
+    s = dofs[np.arange(nodes.size), k]
+    m = 3 * nodes[:, None] + others
+    c = -normal[others] / normal[k][:, None]
+    return s, m, c
+
+
+def _rotation(rotation) -> np.ndarray:
+    if np.ndim(rotation) == 0:
+        try:
+            a = float(rotation)
+        except (TypeError, ValueError) as exc:
+            raise FEInputError("rotation", rotation, "a (3, 3) rotation matrix or an angle about z (rad)") from exc
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    R = np.asarray(rotation, dtype=float)
+    if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9):
+        raise FEInputError("rotation", rotation, "an orthogonal (3, 3) matrix or an angle about z (rad)")
+    return R
+
+
+def project_on_faces(points: np.ndarray, faces: np.ndarray, x: np.ndarray, n_candidates: int = 8,
+                     n_iter: int = 8) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closest points of x (p, 3) on 3-/6-node faces.
+
+    Gauss-Newton on |x(xi) - x|^2 over the candidate faces nearest by centroid, with xi
+    clipped to the reference triangle. Returns xi (p, 2), face index (p,), distance (p,) mm.
+    """
+    order = 1 if faces.shape[1] == 3 else 2
+    xf = points[faces]  # (k, nf, 3)
+    cand = min(n_candidates, faces.shape[0])
+    _, idx = cKDTree(xf.mean(axis=1)).query(x, k=cand)
+    idx = idx.reshape(x.shape[0], cand)
+    xc = xf[idx]  # (p, c, nf, 3)
+    xi = np.full(idx.shape + (2,), 1.0 / 3.0)
+    for _ in range(n_iter if order == 2 else 2):
+        nv, dv = tri_shape(xi.reshape(-1, 2), order)
+        nv = nv.reshape(idx.shape + (-1,))
+        dv = dv.reshape(idx.shape + dv.shape[1:])
+        r = np.einsum("pca,pcai->pci", nv, xc) - x[:, None, :]
+        J = np.einsum("pcai,pcaj->pcij", xc, dv)  # (p, c, 3, 2)
+        JtJ = np.einsum("pcki,pckj->pcij", J, J)
+        step = np.linalg.solve(JtJ, -np.einsum("pcki,pck->pci", J, r)[..., None])[..., 0]
+        xi = _clip_triangle(xi + step)
+    nv, _ = tri_shape(xi.reshape(-1, 2), order)
+    r = np.einsum("pca,pcai->pci", nv.reshape(idx.shape + (-1,)), xc) - x[:, None, :]
+    dist = np.linalg.norm(r, axis=-1)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(x.shape[0])
+    return xi[rows, best], idx[rows, best], dist[rows, best]
+
+
+def _clip_triangle(xi: np.ndarray) -> np.ndarray:
+    """Project reference coordinates onto the triangle xi1, xi2 >= 0, xi1 + xi2 <= 1."""
+    xi = np.maximum(xi, 0.0)
+    s = xi.sum(axis=-1, keepdims=True)
+    over = s > 1.0
+    shift = (s - 1.0) / 2.0
+    xi = np.where(over, xi - shift, xi)
+    return np.clip(xi, 0.0, 1.0)

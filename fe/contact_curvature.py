@@ -1,0 +1,121 @@
+"""Curvature (geometric) stiffness of frictionless contact with curved rigid obstacles.
+
+The contact force at a surface node is f_I = mu_I n(x_I + u_I), mu_I its normal force
+(N). With the obstacle's normal gradient H_I = grad n = Hessian of the signed distance
+(symmetric, tangential, eigenvalues the principal curvatures kappa, 1/mm), the force
+changes as delta f_I = mu_I H_I delta u_I: a tangential spring that the lagged-normal
+iteration misses. When a contact set carries large forces (a body squeezed between two
+curved obstacles) that spring governs the sliding, and the iteration that ignores it
+converges slowly or diverges.
+
+Written as G = V S V^T with V (n_dofs, k) the unit tangential nodal fields e_I t_j and
+S = diag(mu_I kappa_j), the Newton step of the dual method uses, by Woodbury,
+
+    (I - K^-1 G)^-1 = I + Z M^-1 V^T,   Z = K^-1 V,   M = S^-1 - V^T Z,
+
+i.e. k more solves (one per loaded node and curved direction; columns are reused while
+their direction turns by less than 0.05 rad). Z is kept on the DOFs of the contact
+surfaces only; the correction of a displacement increment costs one more solve. H is
+obtained by central differences of the obstacle normal, step `step_mm`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .contact_surface import ContactSurfaces
+from .solvers import LinearSystem
+
+__all__ = ["CurvatureCoupling", "curvature_coupling"]
+
+_MIN_CURVATURE = 1e-6     # 1/mm (radius 1 km): flatter directions are ignored
+_REUSE_ANGLE = 0.05       # rad
+
+
+@dataclass
+class CurvatureCoupling:
+    """V (n_dofs, k) sparse, Z on the surface DOFs `dofs` (n_c, k), M^-1 (k, k).
+
+    key (k,) sorted slot * 3 + direction index and tangents (k, 3) identify the columns
+    for reuse; n_solves counts the right-hand sides solved for this coupling.
+    """
+
+    system: LinearSystem
+    dofs: np.ndarray
+    v: sp.csc_matrix
+    z: np.ndarray
+    m_inv: np.ndarray
+    n_solves: int
+    key: np.ndarray
+    tangents: np.ndarray
+
+    def correct(self, delta: np.ndarray) -> np.ndarray:
+        """(I + Z M^-1 V^T) delta for a displacement increment (n_dofs,) (one solve)."""
+        y = self.m_inv @ (self.v.T @ delta)
+        return delta + self.system.solve(self.v @ y, homogeneous=True)
+
+    def compliance(self, forces: sp.spmatrix) -> np.ndarray:
+        """The added compliance (B^T Z) M^-1 (Z^T B) (m, m) for force columns B (n_dofs, m)."""
+        bz = np.asarray(sp.csr_matrix(forces)[self.dofs].T @ self.z)
+        return bz @ self.m_inv @ bz.T
+
+
+def _normal_gradients(surfaces: ContactSurfaces, u: np.ndarray, slots: np.ndarray,
+                      step_mm: float) -> np.ndarray:
+    """Symmetrised d n / d x (len(slots), 3, 3) by central differences."""
+    disp = np.asarray(u).reshape(-1, 3)
+    grad = np.zeros((slots.size, 3, 3))
+    owner = np.searchsorted(surfaces.slot_offset, slots, side="right") - 1
+    for k, s, _, _ in surfaces.iter_pairs():
+        mine = np.flatnonzero(owner == k)
+        if mine.size == 0:
+            continue
+        nodes = surfaces.slot_node[slots[mine]]
+        x = surfaces.mesh.points[nodes] + disp[nodes]
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = step_mm
+            n_plus = s.pair.obstacle.evaluate(x + e)[1]
+            n_minus = s.pair.obstacle.evaluate(x - e)[1]
+            grad[mine, :, j] = (n_plus - n_minus) / (2.0 * step_mm)
+    return 0.5 * (grad + np.transpose(grad, (0, 2, 1)))
+
+
+def curvature_coupling(surfaces: ContactSurfaces, system: LinearSystem, u: np.ndarray,
+                       slot_force: np.ndarray, previous: CurvatureCoupling | None = None,
+                       step_mm: float = 1e-4) -> CurvatureCoupling | None:
+    """Coupling of the loaded slots (slot_force (n_slots,) = mu_I, N); None if all flat."""
+    slots = np.flatnonzero(slot_force != 0.0)
+    if slots.size == 0:
+        return None
+    kappa, axes = np.linalg.eigh(_normal_gradients(surfaces, u, slots, step_mm))
+    which, mode = np.nonzero(np.abs(kappa) > _MIN_CURVATURE)
+    if which.size == 0:
+        return None
+    s = slot_force[slots[which]] * kappa[which, mode]
+    tangents = axes[which, :, mode]                               # (k, 3)
+    key = 3 * slots[which] + mode
+    k = which.size
+    dofs = np.unique(3 * surfaces.slot_node[:, None] + np.arange(3))
+    z = np.empty((dofs.size, k))
+    todo = np.ones(k, dtype=bool)
+    if previous is not None and previous.key.size:
+        match = np.searchsorted(previous.key, key).clip(0, previous.key.size - 1)
+        same = previous.key[match] == key
+        same &= np.abs(np.einsum("ij,ij->i", previous.tangents[match], tangents)) > np.cos(_REUSE_ANGLE)
+        tangents[same] = previous.tangents[match[same]]
+        z[:, same] = previous.z[:, match[same]]
+        todo = ~same
+    node_dofs = 3 * surfaces.slot_node[slots[which]][:, None] + np.arange(3)
+    v = sp.csc_matrix((tangents.ravel(), (node_dofs.ravel(), np.repeat(np.arange(k), 3))),
+                      shape=(surfaces.mesh.n_dofs, k))
+    if todo.any():
+        z[:, todo] = system.solve(v[:, todo].toarray(), homogeneous=True)[dofs]
+    m = np.diag(1.0 / s) - np.asarray(sp.csr_matrix(v)[dofs].T @ z)
+    try:
+        m_inv = np.linalg.inv(m)
+    except np.linalg.LinAlgError:
+        return None
+    return CurvatureCoupling(system, dofs, v, z, m_inv, int(todo.sum()), key, tangents)

@@ -1,0 +1,256 @@
+"""Discrete contact surfaces: constraint rows and weighted (mortar) gaps on tagged faces.
+
+A `ContactPair` names one or several face tags of the body and the rigid obstacle they
+may touch. The contact pressure is a P1 field on the surface, p = sum_a p_a phi_a, with
+phi_a the linear hat function of the surface vertex a (a face corner); this holds for
+3-node and for 6-node faces. The nodal gap d_I = d(x_I + u_I) and the obstacle normal
+n_I are evaluated at every surface node I (corners and midsides) and interpolated with
+the face shape functions N_I. The constraints are the weighted gaps
+
+    D_aI = int_Gamma phi_a N_I dA,  A_a = int_Gamma phi_a dA = sum_I D_aI,
+    g_a  = sum_I W_aI d_I with W_aI = D_aI / A_a   (a mean gap in mm),
+    g_a >= 0,  lambda_a >= 0,  lambda_a g_a = 0,   lambda_a = p_a A_a (N).
+
+The nodal contact forces are f_I = n_I sum_a lambda_a W_aI (N), i.e. the consistent
+forces of the pressure p: a uniform pressure is represented exactly (contact patch test),
+and on 6-node faces the forces land mostly on the midside nodes, as they must.
+
+D is built from the boundary mass matrix of `fe.surface`: phi_a is exactly a P2 (or P1)
+function, phi_a = sum_J Pi_aJ N_J with Pi_aa = 1 and Pi_am = 1/2 for the midside node m of
+an edge at a, hence D = Pi M_s.
+
+The weighted constraint is weak: between corners a node may dip below the obstacle by a
+small amount (O(h^2) of the gap's curvature; 0.8 um for a ring squeezed by 10 um in the
+tests). constraint="nodal" instead puts one row on every surface node (g_I = d_I, W = I,
+lambda_I the nodal force) and recovers the pressure from M_s p = lambda: no node
+penetrates, at about four times the compliance columns on 6-node faces.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .errors import FEInputError
+from .mesh import TetMesh
+from .obstacles import Obstacle
+from .surface import surface_mass_matrix
+
+__all__ = ["ContactPair", "ContactSurfaces", "CONSTRAINTS"]
+
+CONSTRAINTS = ("weighted", "nodal")
+
+
+@dataclass(frozen=True)
+class ContactPair:
+    """Face tag(s) of the body that may touch one rigid obstacle.
+
+    tags: one tag name or several; name: label of the results (default: tags joined by
+    "+"); moment_origin: point (mm) about which the contact moment is reported.
+    """
+
+    obstacle: Obstacle
+    tags: tuple[str, ...] | str
+    name: str = ""
+    moment_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.obstacle, Obstacle):
+            raise FEInputError("ContactPair.obstacle", self.obstacle, "an fe.obstacles.Obstacle")
+        tags = (self.tags,) if isinstance(self.tags, str) else tuple(self.tags)
+        if not tags or not all(isinstance(t, str) for t in tags) or len(set(tags)) != len(tags):
+            raise FEInputError("ContactPair.tags", self.tags, "one or more distinct tag names")
+        origin = np.asarray(self.moment_origin, dtype=float).reshape(-1)
+        if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+            raise FEInputError("ContactPair.moment_origin", self.moment_origin, "a finite 3-vector in mm")
+        object.__setattr__(self, "tags", tags)
+        object.__setattr__(self, "name", self.name or "+".join(tags))
+        object.__setattr__(self, "moment_origin", tuple(float(v) for v in origin))
+
+
+def _vertex_interpolation(faces: np.ndarray, n_nodes: int) -> tuple[np.ndarray, sp.csr_matrix]:
+    """Corner nodes (n_v,) and Pi (n_v, n_nodes): the P1 hats in the face basis."""
+    vertices = np.unique(faces[:, :3])
+    row_of = np.full(n_nodes, -1, dtype=np.int64)
+    row_of[vertices] = np.arange(vertices.size)
+    rows = [row_of[vertices]]
+    cols = [vertices]
+    vals = [np.ones(vertices.size)]
+    if faces.shape[1] == 6:
+        corner_pairs = np.array([[0, 1], [1, 2], [2, 0]])
+        mids = faces[:, 3:].ravel()
+        ends = faces[:, corner_pairs].reshape(-1, 2)
+        mids, first = np.unique(mids, return_index=True)
+        ends = ends[first]
+        for k in (0, 1):
+            rows.append(row_of[ends[:, k]])
+            cols.append(mids)
+            vals.append(np.full(mids.size, 0.5))
+    pi = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(vertices.size, n_nodes))
+    return vertices, pi
+
+
+@dataclass
+class _PairSurface:
+    """One pair's discretisation: surface nodes (slots), constraint rows and weights.
+
+    Rows are the face corners ("weighted") or all surface nodes ("nodal"); area (n_r,) mm^2
+    is A_a = int phi_a dA, or the HRZ-lumped nodal area in "nodal" mode (penalty scaling).
+    """
+
+    pair: ContactPair
+    nodes: np.ndarray                       # (n_s,) surface nodes (corners and midsides)
+    row_nodes: np.ndarray                   # (n_r,) mesh node of each constraint row
+    area: np.ndarray                        # (n_r,) mm^2
+    weights: sp.csr_matrix                  # (n_r, n_s) W, rows summing to 1
+    tag_weights: dict[str, sp.csr_matrix]   # per tag, summing to W
+    pressure: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+    """lam (n_r,) N -> contact pressure (MPa) at the slots (n_s,) and at the rows (n_r,)."""
+
+
+def _weighted_surface(mesh: TetMesh, pair: ContactPair, faces: np.ndarray, nodes: np.ndarray) -> _PairSurface:
+    """Rows on the corners: W = Pi M_s / A (module docstring), pressure lam_a / A_a (P1)."""
+    vertices, pi = _vertex_interpolation(faces, mesh.n_nodes)
+    tag_d = {t: (pi @ surface_mass_matrix(mesh, t))[:, nodes] for t in pair.tags}
+    d = sum(tag_d.values())
+    area = np.asarray(d.sum(axis=1)).ravel()
+    if np.any(area <= 0.0):
+        raise FEInputError(f"ContactPair({pair.name!r}).tags", pair.tags,
+                           "faces of positive area at every vertex")
+    scale = sp.diags(1.0 / area)
+    to_nodes = pi[:, nodes].T.tocsr()
+
+    def pressure(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return to_nodes @ (lam / area), lam / area
+
+    return _PairSurface(pair, nodes, vertices, area, (scale @ d).tocsr(),
+                        {t: (scale @ m).tocsr() for t, m in tag_d.items()}, pressure)
+
+
+def _nodal_surface(mesh: TetMesh, pair: ContactPair, nodes: np.ndarray) -> _PairSurface:
+    """Rows on every surface node, W = I; pressure from M_s p = lam (the nodal forces)."""
+    tag_m = {t: surface_mass_matrix(mesh, t)[nodes][:, nodes] for t in pair.tags}
+    mass = sum(tag_m.values()).tocsc()
+    total = float(mass.sum())
+
+    def hrz(m: sp.spmatrix) -> np.ndarray:
+        return m.diagonal() * total / float(mass.diagonal().sum())
+
+    area = hrz(mass)
+    factor = splu(mass)
+
+    def pressure(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = factor.solve(lam)
+        return p, p
+
+    return _PairSurface(pair, nodes, nodes, area, sp.identity(nodes.size, format="csr"),
+                        {t: sp.diags(hrz(m) / area).tocsr() for t, m in tag_m.items()}, pressure)
+
+
+class ContactSurfaces:
+    """All pairs stacked: constraint rows r and surface slots s (pair nodes).
+
+    W (n_rows, n_slots) is block diagonal by pair; slot s refers to mesh node slot_node[s]
+    and is evaluated against its pair's obstacle. constraint="weighted" (default): rows on
+    the face corners with the weighted gaps of the module docstring; "nodal": one row per
+    surface node (corners and midsides), g_I = d_I, lambda_I the nodal force, pressure
+    recovered from M_s p = lambda. "nodal" enforces d >= 0 at every node but costs about
+    four times as many compliance columns on 6-node faces, and its pressure on 6-node faces
+    is less smooth.
+    """
+
+    def __init__(self, mesh: TetMesh, pairs: Sequence[ContactPair] | ContactPair,
+                 constraint: str = "weighted") -> None:
+        if isinstance(pairs, ContactPair):
+            pairs = [pairs]
+        pairs = list(pairs)
+        if not pairs or not all(isinstance(p, ContactPair) for p in pairs):
+            raise FEInputError("pairs", pairs, "one or more fe.contact.ContactPair")
+        names = [p.name for p in pairs]
+        if len(set(names)) != len(names):
+            raise FEInputError("pairs", names, "pairs with distinct names")
+        if constraint not in CONSTRAINTS:
+            raise FEInputError("constraint", constraint, f"one of {CONSTRAINTS}")
+        self.mesh = mesh
+        self.pairs = pairs
+        self.constraint = constraint
+        self.surfaces = [self._discretise(mesh, p, constraint) for p in pairs]
+        n_rows = np.array([s.row_nodes.size for s in self.surfaces])
+        n_slots = np.array([s.nodes.size for s in self.surfaces])
+        self.row_offset = np.r_[0, np.cumsum(n_rows)]
+        self.slot_offset = np.r_[0, np.cumsum(n_slots)]
+        self.row_node = np.concatenate([s.row_nodes for s in self.surfaces])
+        self.row_area = np.concatenate([s.area for s in self.surfaces])
+        self.slot_node = np.concatenate([s.nodes for s in self.surfaces])
+        self.weights = sp.block_diag([s.weights for s in self.surfaces], format="csr")
+        self.weights.sort_indices()
+        coo = self.weights.tocoo()
+        self._w_row, self._w_slot, self._w_val = coo.row, coo.col, coo.data
+
+    @property
+    def n_rows(self) -> int:
+        return int(self.row_node.size)
+
+    @staticmethod
+    def _discretise(mesh: TetMesh, pair: ContactPair, constraint: str) -> _PairSurface:
+        faces = np.vstack([mesh.faces(t) for t in pair.tags])
+        if faces.shape[0] == 0:
+            raise FEInputError(f"ContactPair({pair.name!r}).tags", pair.tags, "tags with at least one face")
+        nodes = np.unique(faces)
+        if constraint == "nodal":
+            return _nodal_surface(mesh, pair, nodes)
+        return _weighted_surface(mesh, pair, faces, nodes)
+
+    def evaluate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nodal gaps (n_slots,) mm and obstacle normals (n_slots, 3) at x + u."""
+        disp = np.asarray(u).reshape(-1, 3)
+        gaps, normals = [], []
+        for s in self.surfaces:
+            d, n = s.pair.obstacle.evaluate(self.mesh.points[s.nodes] + disp[s.nodes])
+            gaps.append(np.asarray(d, dtype=float))
+            normals.append(np.asarray(n, dtype=float))
+        return np.concatenate(gaps), np.concatenate(normals)
+
+    def row_gaps(self, slot_gap: np.ndarray) -> np.ndarray:
+        """Row gaps g_a = sum_I W_aI d_I (n_rows,) in mm."""
+        return self.weights @ slot_gap
+
+    def support_min(self, slot_values: np.ndarray) -> np.ndarray:
+        """Minimum of a slot field over each row's support (n_rows,)."""
+        return np.minimum.reduceat(slot_values[self.weights.indices], self.weights.indptr[:-1])
+
+    def row_normals(self, slot_normal: np.ndarray) -> np.ndarray:
+        """W-weighted mean normals (n_rows, 3), not normalised."""
+        return self.weights @ slot_normal
+
+    def force_operator(self, slot_normal: np.ndarray, rows: np.ndarray | None = None) -> sp.csc_matrix:
+        """B (n_dofs, k): column r is the nodal force field of lambda_r = 1 N at row r.
+
+        B[3 I + c, r] = W_rI n_I[c]; `rows` selects and orders the columns (default all).
+        """
+        w_row, w_slot, w_val = self._w_row, self._w_slot, self._w_val
+        n_cols = self.n_rows
+        if rows is not None:
+            col_of = np.full(self.n_rows, -1, dtype=np.int64)
+            col_of[rows] = np.arange(len(rows))
+            keep = col_of[w_row] >= 0
+            w_row, w_slot, w_val = col_of[w_row[keep]], w_slot[keep], w_val[keep]
+            n_cols = len(rows)
+        dof = 3 * self.slot_node[w_slot][:, None] + np.arange(3)
+        val = w_val[:, None] * slot_normal[w_slot]
+        return sp.csc_matrix((val.ravel(), (dof.ravel(), np.repeat(w_row, 3))),
+                             shape=(self.mesh.n_dofs, n_cols))
+
+    def pair_rows(self, k: int) -> slice:
+        return slice(self.row_offset[k], self.row_offset[k + 1])
+
+    def pair_slots(self, k: int) -> slice:
+        return slice(self.slot_offset[k], self.slot_offset[k + 1])
+
+    def iter_pairs(self) -> Iterable[tuple[int, _PairSurface, slice, slice]]:
+        for k, s in enumerate(self.surfaces):
+            yield k, s, self.pair_rows(k), self.pair_slots(k)

@@ -1,0 +1,432 @@
+"""Linear solvers for the constrained elastic system K u = f with u = T q + g.
+
+The reduced system K_r q = T^T (f - K g), K_r = T^T K T (SPD), is factored once and reused
+for any number of right-hand sides. Backends:
+
+* ``pardiso``: MKL PARDISO through pypardiso's library handle, SPD mode (mtype 2, upper
+  triangle, iparm(1) = 1, METIS ordering); the memory need is read from the symbolic
+  analysis before factoring.
+* ``cholmod``: scikit-sparse, if installed.
+* ``splu``: SciPy SuperLU (MMD_AT_PLUS_A ordering), for small systems.
+* ``amg-cg``: pyamg smoothed aggregation with the six rigid-body modes (from the node
+  coordinates) as near-null space, coarse solver splu, as a CG preconditioner.
+
+``auto`` takes PARDISO when available (falling back to AMG-CG when its symbolic analysis
+shows that the factor would not fit), else CHOLMOD, else SuperLU below 150k unknowns, else
+AMG-CG. A solve that would not fit in memory raises :class:`~fe.errors.FEMemoryError` with
+the estimate and advice. Before factoring, the constraints are checked for rigid-body modes
+left free (a singular K_r), which raises :class:`~fe.errors.FESolverError`.
+"""
+from __future__ import annotations
+
+import ctypes
+import sys
+import threading
+import time
+from contextlib import contextmanager
+from typing import Iterator
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .constraints import Constraints, ConstraintSet
+from .errors import FEInputError, FEMemoryError, FESolverError
+
+#: PARDISO fill-in reducing ordering, iparm(2): 2 = METIS nested dissection, 3 = its
+#: OpenMP-parallel version.
+PARDISO_ORDERING = 2
+SOLVERS = ("auto", "pardiso", "cholmod", "splu", "amg-cg")
+#: Direct-factor bytes per n^1.5 (measured: P2 elasticity, 1.44M DOF -> 19 GB in PARDISO).
+_DIRECT_BYTES_PER_N15 = 11.0
+#: SuperLU is several times denser than a nested-dissection Cholesky factor.
+_SPLU_FACTOR = 6.0
+
+
+def available_memory_bytes() -> float:
+    """MemAvailable from /proc/meminfo (bytes); 8 GiB if it cannot be read."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:  # pragma: no cover
+        pass
+    return 8.0 * 2**30
+
+
+def rigid_body_modes(points: np.ndarray) -> np.ndarray:
+    """Six rigid-body modes (3 n, 6) of nodes (n, 3): translations x, y, z, rotations x, y, z."""
+    x = points - points.mean(axis=0)
+    n = x.shape[0]
+    B = np.zeros((n, 3, 6))
+    B[:, [0, 1, 2], [0, 1, 2]] = 1.0
+    B[:, 1, 3], B[:, 2, 3] = -x[:, 2], x[:, 1]
+    B[:, 0, 4], B[:, 2, 4] = x[:, 2], -x[:, 0]
+    B[:, 0, 5], B[:, 1, 5] = -x[:, 1], x[:, 0]
+    return B.reshape(3 * n, 6)
+
+
+class _Progress:
+    """Timed steps reported on stderr; on a terminal a ticker shows the elapsed time."""
+
+    def __init__(self, enabled: bool, timings: dict[str, float]):
+        self.enabled = enabled
+        self.timings = timings
+
+    def say(self, text: str) -> None:
+        if self.enabled:
+            print(f"[fe.solvers] {text}", file=sys.stderr, flush=True)
+
+    @contextmanager
+    def step(self, name: str, text: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        stop = threading.Event()
+        ticked = threading.Event()
+        ticker = None
+        if self.enabled:
+            print(f"[fe.solvers] {text} ...", file=sys.stderr, flush=True)
+            if sys.stderr.isatty():
+                def tick() -> None:
+                    while not stop.wait(2.0):
+                        ticked.set()
+                        print(f"\r[fe.solvers]   {name}: {time.perf_counter() - t0:6.1f} s",
+                              end="", file=sys.stderr, flush=True)
+                ticker = threading.Thread(target=tick, daemon=True)
+                ticker.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            if ticker is not None:
+                ticker.join()
+                if ticked.is_set():
+                    print("", file=sys.stderr)
+            dt = time.perf_counter() - t0
+            self.timings[name] = self.timings.get(name, 0.0) + dt
+            self.say(f"  {name} done in {dt:.2f} s")
+
+
+class _Backend:
+    name = ""
+    memory_estimate_bytes = 0.0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def release(self) -> None:
+        """Free the factor (no-op by default)."""
+
+
+class _Pardiso(_Backend):
+    """MKL PARDISO, real SPD (mtype 2) on the upper triangle, phases 11 / 22 / 33."""
+
+    name = "pardiso"
+
+    def __init__(self, A: sp.csr_matrix, progress: _Progress, limit: float):
+        import pypardiso
+
+        self._lib = pypardiso.PyPardisoSolver(mtype=2)._mkl_pardiso
+        U = sp.triu(A, format="csr")
+        U.sort_indices()
+        self.n = U.shape[0]
+        self.data = np.ascontiguousarray(U.data, dtype=np.float64)
+        self.ia = (U.indptr + 1).astype(np.int32)
+        self.ja = (U.indices + 1).astype(np.int32)
+        self.pt = np.zeros(64, dtype=np.int64)
+        self.iparm = np.zeros(64, dtype=np.int32)
+        # iparm (1-based): 1 non-default values, 2 ordering, 10 pivot perturbation 1e-8,
+        # 11/13 no scaling/matching (SPD), 18 report factor nonzeros, 21 Bunch-Kaufman
+        # fallback, 24 = 10 improved two-level parallel factorization (fastest measured on
+        # 2 cores), 35 one-based indices
+        self.iparm[[0, 1, 9, 10, 12, 17, 20, 23, 34]] = [1, PARDISO_ORDERING, 8, 0, 0, -1, 1, 10, 0]
+        self._alive = False
+        with progress.step("analyse", f"pardiso: ordering and symbolic analysis of {self.n:,} unknowns"):
+            self._call(11, np.zeros((self.n, 1), order="F"))
+        self._alive = True
+        kb = max(int(self.iparm[14]), int(self.iparm[15]) + int(self.iparm[16]))
+        self.memory_estimate_bytes = 1024.0 * kb
+        progress.say(f"  factor: {int(self.iparm[17]):,} nonzeros, peak memory "
+                     f"{self.memory_estimate_bytes / 2**30:.2f} GiB")
+        if self.memory_estimate_bytes > limit:
+            self.release()
+            raise FEMemoryError(self.memory_estimate_bytes, limit,
+                                "use solver='amg-cg', a coarser mesh or a sub-model")
+        with progress.step("factor", "pardiso: numerical Cholesky factorization"):
+            self._call(22, np.zeros((self.n, 1), order="F"))
+
+    def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
+        x = np.zeros_like(b)
+        err = ctypes.c_int32(0)
+        i32 = ctypes.POINTER(ctypes.c_int32)
+        f64 = ctypes.POINTER(ctypes.c_double)
+        self._lib(self.pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)),
+                  ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(1)),
+                  ctypes.byref(ctypes.c_int32(2)), ctypes.byref(ctypes.c_int32(phase)),
+                  ctypes.byref(ctypes.c_int32(self.n)), self.data.ctypes.data_as(f64),
+                  self.ia.ctypes.data_as(i32), self.ja.ctypes.data_as(i32),
+                  np.zeros(1, dtype=np.int32).ctypes.data_as(i32),
+                  ctypes.byref(ctypes.c_int32(b.shape[1])), self.iparm.ctypes.data_as(i32),
+                  ctypes.byref(ctypes.c_int32(0)), b.ctypes.data_as(f64), x.ctypes.data_as(f64),
+                  ctypes.byref(err))
+        if err.value != 0:
+            hint = {-4: "zero pivot: the matrix is not positive definite (rigid-body modes "
+                        "left free by the constraints?)",
+                    -2: "not enough memory", -3: "reordering problem"}.get(err.value, "see MKL docs")
+            raise FESolverError(f"PARDISO phase {phase} failed with error {err.value}: {hint}")
+        return x
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._call(33, np.asfortranarray(b.reshape(self.n, -1)))
+
+    def release(self) -> None:
+        if self._alive:
+            self._alive = False
+            self._call(-1, np.zeros((self.n, 1), order="F"))
+
+    def __del__(self) -> None:
+        try:
+            self.release()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+class _Cholmod(_Backend):
+    name = "cholmod"
+
+    def __init__(self, A: sp.csr_matrix, progress: _Progress, limit: float):
+        from sksparse.cholmod import cholesky
+
+        with progress.step("factor", f"cholmod: Cholesky factorization of {A.shape[0]:,} unknowns"):
+            self.factor = cholesky(A.tocsc())
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.factor(b)
+
+
+class _Splu(_Backend):
+    name = "splu"
+
+    def __init__(self, A: sp.csr_matrix, progress: _Progress, limit: float):
+        with progress.step("factor", f"splu: LU factorization of {A.shape[0]:,} unknowns"):
+            try:
+                self.lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A")
+            except RuntimeError as exc:
+                raise FESolverError(f"SuperLU failed: {exc} (singular matrix? rigid-body modes "
+                                    "left free by the constraints?)") from exc
+        self.memory_estimate_bytes = 12.0 * (self.lu.L.nnz + self.lu.U.nnz)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.lu.solve(b)
+
+
+class _AmgCg(_Backend):
+    name = "amg-cg"
+
+    def __init__(self, A: sp.csr_matrix, near_null: np.ndarray, progress: _Progress, limit: float,
+                 tol: float, maxiter: int):
+        import pyamg
+
+        self.A, self.tol, self.maxiter, self.progress = A, tol, maxiter, progress
+        with progress.step("setup", f"amg-cg: smoothed aggregation hierarchy for {A.shape[0]:,} unknowns"):
+            self.ml = pyamg.smoothed_aggregation_solver(A, B=near_null, symmetry="hermitian",
+                                                        coarse_solver="splu", max_coarse=3000)
+        self.memory_estimate_bytes = 12.0 * A.nnz * self.ml.operator_complexity()
+        self.iterations: list[int] = []
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        cols = b.reshape(b.shape[0], -1)
+        out = np.zeros_like(cols)
+        for k in range(cols.shape[1]):
+            res: list[float] = []
+            out[:, k] = self.ml.solve(cols[:, k], tol=self.tol, accel="cg", maxiter=self.maxiter,
+                                      residuals=res)
+            self.iterations.append(len(res) - 1)
+            bn = max(np.linalg.norm(cols[:, k]), 1e-300)
+            if res and res[-1] > 10.0 * self.tol * bn and np.linalg.norm(cols[:, k]) > 0:
+                raise FESolverError(f"AMG-CG did not converge in {self.maxiter} iterations "
+                                    f"(relative residual {res[-1] / bn:.2e})")
+        if cols.shape[1] <= 3 or k % 10 == 0:
+            self.progress.say(f"  amg-cg: {self.iterations[-1]} iterations")
+        return out.reshape(b.shape)
+
+
+def _pardiso_available() -> bool:
+    try:
+        import pypardiso
+
+        pypardiso.PyPardisoSolver()
+        return True
+    except Exception:
+        return False
+
+
+def _cholmod_available() -> bool:
+    try:
+        import sksparse.cholmod  # noqa: F401
+
+        return True
+    except Exception:
+        return False
+
+
+def available_solvers() -> list[str]:
+    """Backends usable on this machine."""
+    out = ["pardiso"] if _pardiso_available() else []
+    if _cholmod_available():
+        out.append("cholmod")
+    return out + ["splu", "amg-cg"]
+
+
+def direct_memory_estimate(n: int, solver: str = "pardiso") -> float:
+    """Rough a-priori factor memory (bytes) of a 3-D elasticity system with n unknowns."""
+    return _DIRECT_BYTES_PER_N15 * float(n) ** 1.5 * (_SPLU_FACTOR if solver == "splu" else 1.0)
+
+
+def _check_rigid_modes(constraints: ConstraintSet, points: np.ndarray) -> None:
+    """Raise FESolverError if a rigid-body motion satisfies the homogeneous constraints.
+
+    A combination B c of the six modes is admissible when T (B c)[free] = B c; the smallest
+    singular value of T B[free] - B (n_dofs x 6) measures how far the constraints are from
+    admitting one.
+    """
+    if points.shape != (constraints.n_dofs // 3, 3):
+        raise FEInputError("points", f"shape {points.shape}", f"({constraints.n_dofs // 3}, 3)")
+    B = rigid_body_modes(points)
+    R = constraints.T @ B[constraints.free_dofs] - B
+    sv = np.linalg.svd(R, compute_uv=False)
+    scale = np.linalg.norm(B, axis=0).max()
+    if sv[-1] < 1e-8 * scale:
+        raise FESolverError(f"the constraints leave {int(np.sum(sv < 1e-8 * scale))} rigid-body "
+                            "mode(s) free: the stiffness is singular; fix more DOFs")
+
+
+class LinearSystem:
+    """Constrained linear-elastic system, factored once, solved for many right-hand sides.
+
+    Args:
+        K: full stiffness (n_dofs, n_dofs), N/mm.
+        constraints: a :class:`~fe.constraints.Constraints` builder or a built ConstraintSet.
+        solver: one of "auto", "pardiso", "cholmod", "splu", "amg-cg".
+        progress: report steps and timings on stderr.
+        memory_limit_bytes: refuse factorizations above this (default: 90 % of MemAvailable).
+        points: node coordinates (n, 3) for the AMG rigid-body modes (taken from the
+            Constraints' mesh when omitted).
+        amg_tol, amg_maxiter: CG stopping rule (relative residual) for "amg-cg".
+    """
+
+    def __init__(self, K: sp.spmatrix, constraints: Constraints | ConstraintSet, solver: str = "auto",
+                 progress: bool = True, memory_limit_bytes: float | None = None,
+                 points: np.ndarray | None = None, amg_tol: float = 1e-10, amg_maxiter: int = 500):
+        if solver not in SOLVERS:
+            raise FEInputError("solver", solver, f"one of {SOLVERS}")
+        if isinstance(constraints, Constraints):
+            points = constraints.mesh.points if points is None else points
+            constraints = constraints.build()
+        if not isinstance(constraints, ConstraintSet):
+            raise FEInputError("constraints", type(constraints).__name__, "fe.Constraints or its build()")
+        if not sp.issparse(K) or K.shape != (constraints.n_dofs, constraints.n_dofs):
+            raise FEInputError("K", getattr(K, "shape", type(K).__name__),
+                               f"a sparse matrix of shape ({constraints.n_dofs}, {constraints.n_dofs})")
+        if constraints.n_free == 0:
+            raise FEInputError("constraints", "every DOF is constrained", "at least one free DOF")
+        self.constraints = constraints
+        self.K = sp.csr_matrix(K)
+        self.timings: dict[str, float] = {}
+        self._progress = _Progress(progress, self.timings)
+        limit = 0.9 * available_memory_bytes() if memory_limit_bytes is None else float(memory_limit_bytes)
+        with self._progress.step("reduce", f"reducing {constraints.n_dofs:,} DOF to {constraints.n_free:,} unknowns"):
+            Kr = constraints.reduce_matrix(self.K)
+        self.n_free = constraints.n_free
+        if points is not None:
+            _check_rigid_modes(constraints, np.asarray(points, dtype=float))
+        candidates = self._choose(solver, limit)
+        for k, name in enumerate(candidates):
+            self._progress.say(f"solver {name} for {self.n_free:,} unknowns")
+            try:
+                self.backend: _Backend = self._make_backend(name, Kr, limit, points, amg_tol, amg_maxiter)
+                break
+            except FEMemoryError as exc:
+                if k == len(candidates) - 1:
+                    raise
+                self._progress.say(f"  {exc}; falling back to {candidates[k + 1]}")
+        self.solver = name
+        self.memory_estimate_bytes = float(self.backend.memory_estimate_bytes)
+
+    def _choose(self, solver: str, limit: float) -> list[str]:
+        """Backends to try in order (auto: a direct one, then AMG-CG if it does not fit)."""
+        n = self.n_free
+        if solver in ("pardiso", "cholmod") and solver not in available_solvers():
+            raise FEInputError("solver", solver, f"an installed backend: {available_solvers()}")
+        if solver in ("splu", "cholmod") and direct_memory_estimate(n, solver) > limit:
+            raise FEMemoryError(direct_memory_estimate(n, solver), limit,
+                                "use solver='pardiso' or 'amg-cg', or a coarser mesh")
+        if solver != "auto":
+            return [solver]
+        amg_bytes = 40.0 * self.K.nnz
+        amg = ["amg-cg"] if amg_bytes <= limit else []
+        if _pardiso_available():  # its symbolic analysis measures the factor before factoring
+            return ["pardiso"] + amg
+        if _cholmod_available() and direct_memory_estimate(n) <= limit:
+            return ["cholmod"]
+        if n <= 150_000 and direct_memory_estimate(n, "splu") <= limit:
+            return ["splu"]
+        if not amg:
+            raise FEMemoryError(amg_bytes, limit, "use a coarser mesh or a sub-model")
+        return amg
+
+    def _make_backend(self, name: str, Kr: sp.csr_matrix, limit: float, points: np.ndarray | None,
+                      amg_tol: float, amg_maxiter: int) -> _Backend:
+        if name == "pardiso":
+            return _Pardiso(Kr, self._progress, limit)
+        if name == "cholmod":
+            return _Cholmod(Kr, self._progress, limit)
+        if name == "splu":
+            return _Splu(Kr, self._progress, limit)
+        if points is None:
+            raise FEInputError("points", None, "node coordinates (n, 3) for amg-cg (or pass fe.Constraints)")
+        near_null = rigid_body_modes(np.asarray(points, dtype=float))[self.constraints.free_dofs]
+        return _AmgCg(Kr, near_null, self._progress, limit, amg_tol, amg_maxiter)
+
+    def solve(self, f: np.ndarray, homogeneous: bool = False) -> np.ndarray:
+        """Full-space displacements (mm) for loads f (n_dofs,) or (n_dofs, k) in N.
+
+        Returns T K_r^-1 T^T (f - K g) + g, or T K_r^-1 T^T f with ``homogeneous=True`` (no
+        prescribed part: compliance columns).
+        """
+        f = np.asarray(f, dtype=float)
+        if f.shape[:1] != (self.constraints.n_dofs,) or f.ndim > 2:
+            n = self.constraints.n_dofs
+            raise FEInputError("f", f"shape {f.shape}", f"({n},) or ({n}, k)")
+        k = 1 if f.ndim == 1 else f.shape[1]
+        with self._progress.step("solve", f"{self.solver}: solving for {k} right-hand side(s)"):
+            rhs = f if homogeneous else f - (self.K @ self.constraints.g if f.ndim == 1
+                                             else (self.K @ self.constraints.g)[:, None])
+            q = self.backend.solve(self.constraints.reduce_vector(rhs))
+            q = q.reshape((self.n_free,) if f.ndim == 1 else (self.n_free, f.shape[1]))
+        return self.constraints.expand(q, homogeneous=homogeneous)
+
+    def compliance(self, loads: sp.spmatrix | np.ndarray, observe: sp.spmatrix | np.ndarray | None = None,
+                   batch: int = 64) -> np.ndarray:
+        """Dense compliance observe^T T K_r^-1 T^T loads (k_obs, k), mm/N, in batches.
+
+        ``loads`` (n_dofs, k) are unit load patterns (sparse or dense), ``observe``
+        (n_dofs, k_obs) the displacement functionals (default: ``loads``). Only ``batch``
+        full-size solutions are held at a time.
+        """
+        L = sp.csc_matrix(loads)
+        O = L if observe is None else sp.csc_matrix(observe)
+        if L.shape[0] != self.constraints.n_dofs or O.shape[0] != self.constraints.n_dofs:
+            raise FEInputError("loads/observe", (L.shape, O.shape), f"({self.constraints.n_dofs}, k) arrays")
+        if not (isinstance(batch, (int, np.integer)) and batch >= 1):
+            raise FEInputError("batch", batch, "a positive integer")
+        Ot = O.T.tocsr()
+        out = np.zeros((O.shape[1], L.shape[1]))
+        for start in range(0, L.shape[1], batch):
+            stop = min(start + batch, L.shape[1])
+            out[:, start:stop] = Ot @ self.solve(L[:, start:stop].toarray(), homogeneous=True)
+        return out
+
+    def release(self) -> None:
+        """Free the factorization memory."""
+        self.backend.release()

@@ -1,0 +1,181 @@
+"""Strain, stress and their recovery from a displacement field.
+
+Strain eps = (grad u + grad u^T) / 2 and stress sigma = lam tr(eps) I + 2 mu eps (MPa) are
+evaluated per element at the quadrature points and at the element's own nodes (for P2 on
+straight elements sigma is linear, so its extremes sit at the corners).
+
+Nodal recovery is the global L2 projection onto the continuous space of the mesh (P1 or P2):
+M s = int N sigma dV with the consistent scalar mass matrix M, solved by Jacobi-preconditioned
+block CG for the six components at once. Element-wise raw maxima are kept beside the recovered field,
+because smoothing lowers surface peaks.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assembly import Material, assemble_mass, element_gradients
+from .elements import TET_NODES, tet_shape
+from .errors import FEInputError, FESolverError
+from .mesh import TetMesh
+from .quadrature import tet_rule
+
+_VOIGT = ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1))
+
+
+def von_mises(sigma: np.ndarray) -> np.ndarray:
+    """Von Mises stress of tensors (..., 3, 3): sqrt(3/2 s:s), s the deviator."""
+    dev = sigma - np.trace(sigma, axis1=-2, axis2=-1)[..., None, None] / 3.0 * np.eye(3)
+    return np.sqrt(1.5 * np.einsum("...ij,...ij->...", dev, dev))
+
+
+def principal_stresses(sigma: np.ndarray) -> np.ndarray:
+    """Principal stresses (..., 3), sorted s1 >= s2 >= s3."""
+    return np.linalg.eigvalsh(0.5 * (sigma + np.swapaxes(sigma, -1, -2)))[..., ::-1]
+
+
+def max_shear(sigma: np.ndarray) -> np.ndarray:
+    """Maximum shear stress (s1 - s3) / 2 (...)."""
+    p = principal_stresses(sigma)
+    return 0.5 * (p[..., 0] - p[..., 2])
+
+
+def to_voigt(t: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) -> (..., 6) in the order xx, yy, zz, yz, xz, xy."""
+    return np.stack([t[..., i, j] for i, j in _VOIGT], axis=-1)
+
+
+def _check_u(mesh: TetMesh, u: np.ndarray) -> np.ndarray:
+    u = np.asarray(u, dtype=float)
+    if u.shape not in ((mesh.n_dofs,), (mesh.n_nodes, 3)):
+        raise FEInputError("u", f"shape {u.shape}", f"({mesh.n_dofs},) or ({mesh.n_nodes}, 3)")
+    return u.reshape(mesh.n_nodes, 3)
+
+
+def strain_at(mesh: TetMesh, u: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Strain tensors (m, q, 3, 3) at reference points xi (q, 3), and det J (m, q)."""
+    grads, det = element_gradients(mesh, xi)
+    ue = _check_u(mesh, u)[mesh.cells]  # (m, nn, 3)
+    h = np.matmul(ue.transpose(0, 2, 1)[:, None], grads)  # du_j / dx_k, (m, q, 3, 3)
+    return 0.5 * (h + np.swapaxes(h, -1, -2)), det
+
+
+def strain_energy(mesh: TetMesh, material: Material, u: np.ndarray) -> float:
+    """Strain energy 1/2 int sigma : eps dV in N mm (= mJ)."""
+    xi, w = tet_rule(2 * max(mesh.order - 1, 1))
+    eps, det = strain_at(mesh, u, xi)
+    sig = material.stress(eps)
+    return 0.5 * float(np.einsum("eq,eqij,eqij->", det * w, sig, eps))
+
+
+@dataclass
+class StressResult:
+    """Stress of one load case (MPa).
+
+    quadrature_points (m, q, 3) and quadrature_stress (m, q, 3, 3); element_mean (m, 3, 3)
+    volume average; element_node_stress (m, nn, 3, 3) each element's own field at its nodes;
+    element_max_von_mises (m,) raw maximum over the element's quadrature points and nodes,
+    element_max_principal (m,) over its nodes (where the extremes of a linear field sit);
+    nodal (n, 3, 3) L2-projected continuous field.
+    """
+
+    quadrature_points: np.ndarray
+    quadrature_stress: np.ndarray
+    element_mean: np.ndarray
+    element_node_stress: np.ndarray
+    element_max_von_mises: np.ndarray
+    element_max_principal: np.ndarray
+    nodal: np.ndarray
+
+    @property
+    def nodal_von_mises(self) -> np.ndarray:
+        return von_mises(self.nodal)
+
+    @property
+    def nodal_principal(self) -> np.ndarray:
+        return principal_stresses(self.nodal)
+
+    def point_data(self) -> dict[str, np.ndarray]:
+        """Nodal fields for :func:`fe.io.write_vtu`."""
+        return {"stress": to_voigt(self.nodal), "von_mises": self.nodal_von_mises,
+                "principal": self.nodal_principal, "max_shear": max_shear(self.nodal)}
+
+    def cell_data(self) -> dict[str, np.ndarray]:
+        """Element fields for :func:`fe.io.write_vtu`."""
+        return {"stress_mean": to_voigt(self.element_mean),
+                "von_mises_mean": von_mises(self.element_mean),
+                "von_mises_max": self.element_max_von_mises,
+                "principal_max": self.element_max_principal}
+
+
+def l2_projection(mesh: TetMesh, xq: np.ndarray, values: np.ndarray, weights: np.ndarray,
+                  degree: int, rtol: float = 1e-12) -> np.ndarray:
+    """Continuous nodal field (n, c) minimising the L2 distance to values (m, q, c).
+
+    ``xq`` are the reference quadrature points (q, 3) of the rule of ``degree`` and
+    ``weights`` (m, q) = w det J; the mass matrix uses the same rule.
+    """
+    n, _ = tet_shape(xq, mesh.order)
+    rhs_e = np.matmul(n.T, weights[:, :, None] * values)  # (m, nn, c)
+    ncomp = values.shape[-1]
+    rhs = np.zeros((mesh.n_nodes, ncomp))
+    np.add.at(rhs, mesh.cells.ravel(), rhs_e.reshape(-1, ncomp))
+    M = assemble_mass(mesh, degree)
+    return _block_pcg(M, rhs, rtol)
+
+
+def _block_pcg(M, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray:
+    """Jacobi-preconditioned CG on all columns of B at once (M SPD, well conditioned).
+
+    Column-wise scalars are reduced with einsum, so no BLAS threads are involved.
+    """
+    dinv = 1.0 / M.diagonal()[:, None]
+    X = np.zeros_like(B)
+    R = B.copy()
+    Z = dinv * R
+    P = Z.copy()
+    rz = np.einsum("ij,ij->j", R, Z)
+    target = rtol * np.sqrt(np.einsum("ij,ij->j", B, B))
+    for _ in range(maxiter):
+        if np.all(np.sqrt(np.einsum("ij,ij->j", R, R)) <= target):
+            return X
+        MP = M @ P
+        pmp = np.einsum("ij,ij->j", P, MP)
+        alpha = np.divide(rz, pmp, out=np.zeros_like(rz), where=pmp > 0)
+        X += alpha * P
+        R -= alpha * MP
+        Z = dinv * R
+        rz_new = np.einsum("ij,ij->j", R, Z)
+        beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
+        rz = rz_new
+        P = Z + beta * P
+    raise FESolverError(f"L2 projection: CG on the mass matrix did not converge in {maxiter} iterations")
+
+
+def compute_stress(mesh: TetMesh, material: Material, u: np.ndarray,
+                   quadrature_order: int | None = None) -> StressResult:
+    """Stress at quadrature points, element means/maxima and L2-recovered nodal stress.
+
+    The default quadrature degree 2 order integrates the mass matrix exactly on straight
+    elements; the projection uses the same rule for M and int N sigma dV, so that a
+    constant stress is recovered exactly on curved elements too.
+    """
+    degree = 2 * mesh.order if quadrature_order is None else quadrature_order
+    xi, w = tet_rule(degree)
+    eps, det = strain_at(mesh, u, xi)
+    sig = material.stress(eps)
+    nq, _ = tet_shape(xi, mesh.order)
+    xq = np.einsum("qa,eai->eqi", nq, mesh.points[mesh.cells])
+    wdet = det * w
+    mean = np.einsum("eq,eqij->eij", wdet, sig) / wdet.sum(axis=1)[:, None, None]
+    nodes_ref = TET_NODES[: mesh.cells.shape[1]]
+    sig_nodes = material.stress(strain_at(mesh, u, nodes_ref)[0])
+    vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
+    p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
+    nodal6 = l2_projection(mesh, xi, to_voigt(sig), wdet, degree)
+    nodal = np.zeros((mesh.n_nodes, 3, 3))
+    for k, (i, j) in enumerate(_VOIGT):
+        nodal[:, i, j] = nodal6[:, k]
+        nodal[:, j, i] = nodal6[:, k]
+    return StressResult(xq, sig, mean, sig_nodes, vm_max, p_max, nodal)

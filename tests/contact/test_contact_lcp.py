@@ -1,0 +1,52 @@
+"""Block principal pivoting LCP solver against NNLS."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from scipy.optimize import nnls
+
+from fe.contact_lcp import FEContactError, solve_lcp
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_matches_nnls(seed):
+    rng = np.random.default_rng(seed)
+    m = 60
+    a = rng.normal(size=(m, m))
+    c = a @ a.T / m + 1e-2 * np.eye(m)
+    q = rng.normal(size=m)
+    sol = solve_lcp(c, q, tol_w=1e-12)
+    low = sla.cholesky(c, lower=True)
+    ref, _ = nnls(low.T, -sla.solve_triangular(low, q, lower=True))
+    assert np.allclose(sol.lam, ref, atol=1e-8)
+    assert sol.lam.min() >= 0.0 and sol.w.min() >= -1e-10
+    assert np.abs(sol.lam * sol.w).max() < 1e-10
+
+
+def test_dense_contact_like_problem_needs_few_pivots():
+    """Compliance of a 1D chain on springs: contact set found in a handful of exchanges."""
+    m = 400
+    c = sla.toeplitz(0.9 ** np.arange(m)) + 0.1 * np.eye(m)
+    x = np.linspace(-1.0, 1.0, m)
+    q = x ** 2 - 0.3
+    sol = solve_lcp(c, q)
+    assert sol.iterations <= 10
+    assert np.all(sol.active == (sol.lam > 0.0))
+
+
+def test_anti_cycling_terminates_from_a_bad_guess():
+    """Murty's degenerate-prone family: the backup rule guarantees termination."""
+    m = 12
+    c = np.eye(m) + 2.0 * np.triu(np.ones((m, m)), 1)
+    c = 0.5 * (c + c.T) + m * np.eye(m)
+    q = -np.ones(m)
+    sol = solve_lcp(c, q, active=np.arange(m) % 2 == 0, warm_iter=500)
+    assert sol.w.min() >= -1e-12 and sol.lam.min() >= 0.0
+
+
+def test_failure_is_reported():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(30, 30))
+    with pytest.raises(FEContactError, match="LCP not solved"):
+        solve_lcp(a @ a.T + np.eye(30), rng.normal(size=30), max_iter=0)

@@ -1,0 +1,83 @@
+"""Contact patch test: a block pressed flat on a rigid plane carries a uniform pressure."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fe
+from fe.contact import ContactOptions, ContactPair, solve_contact
+from fe.obstacles import Plane
+
+E, NU, HEIGHT, APPROACH = 200000.0, 0.3, 1.0, 1e-3
+
+
+@pytest.mark.parametrize("constraint", ["weighted", "nodal"])
+@pytest.mark.parametrize("order", [1, 2])
+def test_uniform_pressure(order, constraint):
+    mesh = fe.primitives.box((1.0, 0.8, HEIGHT), (4, 3, 3), order=order, distort=0.2)
+    K = fe.assemble_stiffness(mesh, fe.Material(E, NU))
+    cons = fe.Constraints(mesh).symmetry("xmin").symmetry("ymin").fix("zmax", [2], -APPROACH)
+    system = fe.LinearSystem(K, cons, progress=False)
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs),
+                           ContactPair(Plane((0, 0, 0), (0, 0, 1)), "zmin"),
+                           ContactOptions(constraint=constraint))
+    surface = result.surfaces["zmin"]
+    expected = E * APPROACH / HEIGHT          # uniaxial stress, lateral faces free
+    on = surface.status == 1
+    assert np.all(on[mesh.tag_nodes("zmin")])
+    assert np.max(np.abs(surface.pressure[mesh.tag_nodes("zmin")] / expected - 1.0)) < 1e-9
+    assert np.max(np.abs(surface.row_pressure / expected - 1.0)) < 1e-9
+    assert np.allclose(result.total_force, [0.0, 0.0, expected * 0.8], rtol=1e-9, atol=1e-9)
+    assert result.residuals.max_nodal_penetration < 1e-12
+    assert result.iterations <= 2        # probe rows, then the rest of the bottom
+
+
+def test_no_contact_when_clear():
+    """A block lifted off the plane: zero force, no compliance columns beyond the band."""
+    mesh = fe.primitives.box((1.0, 1.0, 1.0), (2, 2, 2), order=2)
+    K = fe.assemble_stiffness(mesh, fe.Material(E, NU))
+    cons = fe.Constraints(mesh).fix("zmax", [0, 1, 2], 0.0)
+    system = fe.LinearSystem(K, cons, progress=False)
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs),
+                           ContactPair(Plane((0, 0, -0.1), (0, 0, 1)), "zmin"),
+                           ContactOptions(candidate_gap_mm=0.01))
+    assert result.iterations == 0 and result.n_compliance_solves == 0
+    assert np.all(result.total_force == 0.0)
+    assert np.allclose(result.surfaces["zmin"].gap[mesh.tag_nodes("zmin")], 0.1)
+
+
+def test_two_tags_in_one_pair_split_the_force():
+    mesh = fe.primitives.box((1.0, 1.0, HEIGHT), (4, 4, 2), order=2)
+    faces = mesh.face_tags.pop("zmin")
+    left = mesh.points[faces[:, :3]].mean(axis=1)[:, 0] < 0.25
+    mesh.face_tags["bottom_left"], mesh.face_tags["bottom_right"] = faces[left], faces[~left]
+    K = fe.assemble_stiffness(mesh, fe.Material(E, NU))
+    cons = fe.Constraints(mesh).symmetry("xmin").symmetry("ymin").fix("zmax", [2], -APPROACH)
+    system = fe.LinearSystem(K, cons, progress=False)
+    pair = ContactPair(Plane((0, 0, 0), (0, 0, 1)), ("bottom_left", "bottom_right"), name="floor",
+                       moment_origin=(0.5, 0.5, 0.0))
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs), pair)
+    s = result.surfaces["floor"]
+    p = E * APPROACH / HEIGHT
+    assert np.allclose(s.tag_forces["bottom_left"], [0, 0, 0.25 * p], rtol=1e-9, atol=1e-9)
+    assert np.allclose(s.tag_forces["bottom_right"], [0, 0, 0.75 * p], rtol=1e-9, atol=1e-9)
+    # Moments of the uniform pressure, arms at the deformed positions: the bottom grows to
+    # [0, s]^2 (s = 1 + nu strain, symmetry planes x = 0 and y = 0 stay put).
+    s_ = 1.0 + NU * APPROACH / HEIGHT
+    assert np.allclose(s.moment, [(0.5 * s_ - 0.5) * p, -(0.5 * s_ - 0.5) * p, 0.0], atol=1e-9 * p)
+    assert np.allclose(s.tag_moments["bottom_left"],
+                       [(0.5 * s_ - 0.5) * 0.25 * p, -(0.125 * s_ - 0.5) * 0.25 * p, 0.0], atol=1e-9 * p)
+    assert np.allclose(sum(s.tag_moments.values()), s.moment, atol=1e-9 * p)
+
+
+def test_progress_and_timings(capsys):
+    mesh = fe.primitives.box((1.0, 1.0, HEIGHT), (2, 2, 2), order=2)
+    K = fe.assemble_stiffness(mesh, fe.Material(E, NU))
+    cons = fe.Constraints(mesh).symmetry("xmin").symmetry("ymin").fix("zmax", [2], -APPROACH)
+    system = fe.LinearSystem(K, cons, progress=False)
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs),
+                           ContactPair(Plane((0, 0, 0), (0, 0, 1)), "zmin"), ContactOptions(progress=True))
+    err = capsys.readouterr().err
+    assert "[fe.contact] compliance:" in err and "[fe.contact] timings:" in err
+    assert {"initial_solve", "compliance", "lcp", "update_solves", "total"} <= set(result.timings)
+    assert result.n_compliance_solves == result.n_candidates > 0

@@ -1,0 +1,126 @@
+"""Symmetry, tie and periodic constraints by elimination."""
+import numpy as np
+import pytest
+
+import fe
+from fe.mesh import merge_meshes
+
+E, NU = 210e3, 0.3
+MAT = fe.Material(E, NU)
+
+
+def shifted(mesh, dx):
+    mesh.points = mesh.points + np.array([dx, 0.0, 0.0])
+    return mesh
+
+
+def cantilever(mesh, load_tag, clamp_tag, cons=None):
+    K = fe.assemble_stiffness(mesh, MAT)
+    f = fe.traction_load(mesh, load_tag, (0.0, 0.0, 1.0))
+    cons = (cons or fe.Constraints(mesh)).fix(clamp_tag)
+    return fe.LinearSystem(K, cons, progress=False).solve(f).reshape(-1, 3)
+
+
+def test_tie_matching_split_equals_uncut():
+    whole = fe.primitives.box((4.0, 1.0, 1.0), (8, 2, 2), order=2)
+    u_whole = cantilever(whole, "xmax", "xmin")
+    left = fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2)
+    right = shifted(fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2), 2.0)
+    split = merge_meshes({"a": left, "b": right})
+    cons = fe.Constraints(split).tie("b/xmin", "a/xmax")
+    u_split = cantilever(split, "b/xmax", "a/xmin", cons)
+    tree_idx = [np.flatnonzero(np.all(np.isclose(whole.points, p), axis=1))[0] for p in split.points[::7]]
+    err = np.max(np.abs(u_split[::7] - u_whole[tree_idx])) / np.max(np.abs(u_whole))
+    print(f"matching tie vs uncut: {err:.2e}")
+    assert err < 1e-9
+
+
+def test_tie_nonmatching_patch_and_bending():
+    left = fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2)
+    right = shifted(fe.primitives.box((2.0, 1.0, 1.0), (5, 3, 3), order=2), 2.0)
+    split = merge_meshes({"a": left, "b": right})
+    # the tie interpolates any linear field exactly: u = T q reproduces it from the free DOFs
+    # (the full patch test does not hold for a node-to-surface tie: between the slave nodes
+    # the two sides differ, so a constant stress does work on the interface)
+    grad = np.array([[1e-3, 2e-4, 0.0], [0.0, -3e-4, 1e-4], [5e-4, 0.0, 2e-4]])
+    lin = (split.points @ grad.T).ravel()
+    built = fe.Constraints(split).tie("b/xmin", "a/xmax").build()
+    assert built.dependent_dofs.size == 3 * split.tag_nodes("b/xmin").size
+    assert np.max(np.abs(built.expand(lin[built.free_dofs]) - lin)) < 1e-15
+    # bending: close to the uncut fine solution
+    whole = fe.primitives.box((4.0, 1.0, 1.0), (10, 3, 3), order=2)
+    tip_whole = cantilever(whole, "xmax", "xmin")[whole.tag_nodes("xmax"), 2].mean()
+    u_split = cantilever(split, "b/xmax", "a/xmin", fe.Constraints(split).tie("b/xmin", "a/xmax"))
+    tip_split = u_split[split.tag_nodes("b/xmax"), 2].mean()
+    print(f"non-matching tie tip / uncut tip: {tip_split / tip_whole:.5f}")
+    assert abs(tip_split / tip_whole - 1) < 5e-3
+
+
+def test_symmetry_inclined_plane():
+    """A bar under tension along a rotated axis: symmetry on an inclined face."""
+    base = fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2)
+    a = 0.4
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1.0]])
+    mesh = fe.TetMesh(base.points @ R.T, base.cells, base.face_tags)
+    s = 30.0
+    f = fe.traction_load(mesh, "xmax", R @ np.array([s, 0, 0]))
+    cons = fe.Constraints(mesh).symmetry("xmin").symmetry("ymin").symmetry("zmin")
+    K = fe.assemble_stiffness(mesh, MAT)
+    u = fe.LinearSystem(K, cons, progress=False).solve(f).reshape(-1, 3)
+    local = (base.points * np.array([s / E, -NU * s / E, -NU * s / E])) @ R.T
+    assert np.max(np.abs(u - local)) < 1e-12
+
+
+@pytest.mark.parametrize("use_pairs", [False, True])
+def test_periodic_sector_matches_lame(use_pairs):
+    a, b, p, angle = 10.0, 15.0, 20.0, np.pi / 3
+    mesh = fe.primitives.cylinder_sector(a, b, angle, 1.0, (4, 8, 1), order=2)
+    K = fe.assemble_stiffness(mesh, MAT)
+    cons = fe.Constraints(mesh)
+    if use_pairs:
+        s_nodes, m_nodes = mesh.tag_nodes("theta1"), mesh.tag_nodes("theta0")
+        c, s = np.cos(angle), np.sin(angle)
+        target = mesh.points[m_nodes] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+        match = [s_nodes[np.argmin(np.linalg.norm(mesh.points[s_nodes] - t, axis=1))] for t in target]
+        cons.periodic(np.column_stack([match, m_nodes]), angle)
+    else:
+        cons.periodic(("theta1", "theta0"), angle)
+    cons.symmetry("zmin").symmetry("zmax")
+    mid = mesh.tag_nodes("theta0")
+    cons.fix(mid[:1], (1,))  # rigid rotation about z
+    u = fe.LinearSystem(K, cons, progress=False).solve(fe.pressure_load(mesh, "inner", p)).reshape(-1, 3)
+    x = mesh.points
+    r = np.hypot(x[:, 0], x[:, 1])
+    ur = (u[:, 0] * x[:, 0] + u[:, 1] * x[:, 1]) / r
+    ut = (-u[:, 0] * x[:, 1] + u[:, 1] * x[:, 0]) / r
+    c1 = p * a**2 / (b**2 - a**2)
+    exact = (1 + NU) / E * ((1 - 2 * NU) * c1 * r + c1 * b**2 / r)
+    print(f"periodic sector u_r error {np.max(np.abs(ur - exact)) / exact.max():.2e}")
+    assert np.max(np.abs(ur - exact)) < 1e-3 * exact.max()
+    assert np.max(np.abs(ut)) < 1e-4 * exact.max()
+
+
+def test_constraint_input_errors():
+    mesh = fe.primitives.box((1.0, 1.0, 1.0), (1, 1, 1), order=1)
+    cons = fe.Constraints(mesh)
+    with pytest.raises(fe.FEInputError, match="components"):
+        cons.fix([0], components=(3,))
+    with pytest.raises(fe.FEInputError, match="nodes"):
+        cons.fix([99])
+    with pytest.raises(fe.FEInputError, match="tag"):
+        cons.symmetry("nope")
+    with pytest.raises(fe.FEInputError, match="rotation"):
+        cons.periodic(("xmin", "xmax"), np.ones((3, 3)))
+
+
+def test_fix_value_shapes_and_precedence():
+    mesh = fe.primitives.box((1.0, 1.0, 1.0), (1, 1, 1), order=1)
+    built = (fe.Constraints(mesh).fix([0], (0, 1, 2), [0.1, 0.2, 0.3]).fix([1, 2], (2,), [0.5, 0.6])
+             .symmetry("zmin").build())
+    assert np.allclose(built.g[:3], [0.1, 0.2, 0.3])
+    assert np.allclose(built.g[[5, 8]], [0.5, 0.6])
+    # prescribed DOFs win over the symmetry rule; the other zmin nodes get u_z dependent
+    assert set(built.prescribed_dofs) == {0, 1, 2, 5, 8}
+    assert 3 * 3 + 2 in set(built.dependent_dofs)
+    with pytest.raises(fe.FEInputError, match="values_mm"):
+        fe.Constraints(mesh).fix([0, 1], (0, 1, 2), [1.0, 2.0, 3.0, 4.0])

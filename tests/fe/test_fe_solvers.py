@@ -1,0 +1,85 @@
+"""Linear solver backends, factor reuse, homogeneous solves and memory refusal."""
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import fe
+
+
+@pytest.fixture(scope="module")
+def problem():
+    mesh = fe.primitives.box((6.0, 1.0, 1.0), (12, 2, 2), order=2)
+    K = fe.assemble_stiffness(mesh, fe.Material(210e3, 0.3))
+    tip = mesh.tag_nodes("xmax")
+    cons = fe.Constraints(mesh).fix("xmin").fix(tip[:1], (0,), 1e-3)
+    f = fe.traction_load(mesh, "xmax", (0.0, 0.0, 1.0))
+    return mesh, K, cons, f
+
+
+def test_rigid_body_modes_are_null_space(problem):
+    mesh, K, _, _ = problem
+    B = fe.rigid_body_modes(mesh.points)
+    assert np.max(np.abs(K @ B)) < 1e-9 * abs(K).max()
+
+
+def test_backends_agree(problem):
+    _, K, cons, f = problem
+    ref = fe.LinearSystem(K, cons, solver="splu", progress=False).solve(f)
+    for name in fe.available_solvers():
+        u = fe.LinearSystem(K, cons, solver=name, progress=False).solve(f)
+        assert np.max(np.abs(u - ref)) < 1e-7 * np.max(np.abs(ref)), name
+    built = cons.build()
+    assert np.allclose(ref[built.prescribed_dofs], built.g[built.prescribed_dofs])
+    # equilibrium on the free DOFs
+    r = K @ ref - f
+    assert np.max(np.abs(r[built.free_dofs])) < 1e-8 * np.max(np.abs(f))
+
+
+def test_multiple_rhs_and_homogeneous(problem, capsys):
+    _, K, cons, f = problem
+    system = fe.LinearSystem(K, cons, progress=True)
+    assert "[fe.solvers]" in capsys.readouterr().err
+    F = np.column_stack([f, 2 * f, np.roll(f, 3)])
+    U = system.solve(F)
+    assert U.shape == F.shape
+    assert np.allclose(U[:, 0], system.solve(f))
+    H = system.solve(F, homogeneous=True)
+    g = cons.build().g
+    # homogeneous columns: compliance T Kr^-1 T^T f, linear in f, zero on prescribed DOFs
+    assert np.allclose(H[:, 1], 2 * H[:, 0])
+    assert np.allclose(H[cons.build().prescribed_dofs], 0.0)
+    assert np.allclose(U[:, 0], system.solve(np.zeros_like(f)) + H[:, 0])
+    assert system.n_free == cons.build().n_free and system.memory_estimate_bytes > 0
+    assert {"reduce", "factor", "solve"} <= set(system.timings)
+    assert np.allclose(g[g != 0], 1e-3)
+
+
+def test_memory_refusal_and_bad_solver(problem):
+    _, K, cons, _ = problem
+    with pytest.raises(fe.FEMemoryError, match="GiB"):
+        fe.LinearSystem(K, cons, solver="splu", progress=False, memory_limit_bytes=1e3)
+    with pytest.raises(fe.FEMemoryError):
+        fe.LinearSystem(K, cons, solver="auto", progress=False, memory_limit_bytes=1e3)
+    with pytest.raises(fe.FEInputError, match="solver"):
+        fe.LinearSystem(K, cons, solver="mumps", progress=False)
+    with pytest.raises(fe.FEInputError, match="f"):
+        fe.LinearSystem(K, cons, progress=False).solve(np.zeros(5))
+
+
+def test_unconstrained_body_is_reported(problem):
+    mesh, K, _, _ = problem
+    with pytest.raises(fe.FESolverError):
+        fe.LinearSystem(K, fe.Constraints(mesh).fix([0]), solver="splu", progress=False)
+    with pytest.raises(fe.FESolverError, match="rigid-body"):
+        fe.LinearSystem(K, fe.Constraints(mesh).fix(mesh.tag_nodes("xmin"), (2,)), progress=False)
+
+
+def test_compliance_matches_columns(problem):
+    mesh, K, cons, _ = problem
+    system = fe.LinearSystem(K, cons, progress=False)
+    dofs = 3 * mesh.tag_nodes("xmax")[:5] + 2
+    L = sp.csc_matrix((np.ones(dofs.size), (dofs, np.arange(dofs.size))), shape=(mesh.n_dofs, dofs.size))
+    C = system.compliance(L, batch=2)
+    full = system.solve(L.toarray(), homogeneous=True)[dofs]
+    assert np.allclose(C, full) and np.allclose(C, C.T, rtol=1e-8)
+    assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)

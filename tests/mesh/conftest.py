@@ -1,0 +1,41 @@
+"""Shared fixtures of the mesh tests: the seed case and a small cached sector mesh.
+
+The half-pitch piece is tetrahedralised once per session (pytetwild runs are
+not reproducible, so every test sees the same piece through the cache).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gear.case import read_case
+
+SEED = Path(__file__).resolve().parents[2] / "cases" / "seed_m03_z170.toml"
+SECTOR = {"extent": "sector", "sector_deg": 6.0}
+"""Six half pitches (-3h .. 3h): teeth -1, 0, 1, both flank sides, both cut planes."""
+
+
+@pytest.fixture(scope="session")
+def sector_options() -> dict:
+    return dict(SECTOR)
+
+
+@pytest.fixture(scope="session")
+def seed_case():
+    return read_case(SEED)
+
+
+@pytest.fixture(scope="session")
+def mesh_cache(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("mesh_cache")
+
+
+@pytest.fixture(scope="session")
+def sector(seed_case, mesh_cache):
+    """(TetMesh, MeshReport, MeshPlan) of the seed case's 6-degree sector."""
+    from mesh import build_flexspline_mesh, plan_mesh
+
+    mesh, report = build_flexspline_mesh(seed_case, SECTOR, cache_dir=mesh_cache, progress=False)
+    return mesh, report, plan_mesh(seed_case, SECTOR)

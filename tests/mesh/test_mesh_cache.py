@@ -1,0 +1,70 @@
+"""Cache keys follow the geometry and the options, and a rerun loads in under a second."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from mesh import build_flexspline_mesh, plan_mesh
+
+
+def _keys(design, options):
+    plan = plan_mesh(design, options)
+    return plan.piece_key, plan.mesh_key
+
+
+def test_key_changes_with_geometry(seed_case, sector_options):
+    d = seed_case.design
+    base = _keys(d, sector_options)
+    for changed in (dataclasses.replace(d, rim_thickness_mm=0.55),
+                    dataclasses.replace(d, module_mm=0.31),
+                    dataclasses.replace(d, shift_correction=0.2),
+                    dataclasses.replace(d, flexspline=dataclasses.replace(
+                        d.flexspline, tool_tip_radius_coef=0.3))):
+        piece_key, mesh_key = _keys(changed, sector_options)
+        assert piece_key != base[0] and mesh_key != base[1]
+
+
+def test_key_ignores_what_does_not_shape_the_mesh(seed_case, sector_options):
+    d = seed_case.design
+    base = _keys(d, sector_options)
+    same = (dataclasses.replace(d, radial_deformation_mm=0.25),
+            dataclasses.replace(d, circular_spline=dataclasses.replace(
+                d.circular_spline, addendum_coef=0.9)),
+            dataclasses.replace(d, face_width_mm=6.0))  # the slice width is 0.5 m
+    for design in same:
+        assert _keys(design, sector_options) == base
+    assert _keys(seed_case, sector_options) == base  # case file and bare design agree
+
+
+def test_key_follows_options(seed_case, sector_options):
+    d, opts = seed_case.design, sector_options
+    base = _keys(d, opts)
+    finer = _keys(d, {**opts, "size_tooth_mm": 0.05})
+    assert finer[0] != base[0] and finer[1] != base[1]
+    wider = _keys(d, {**opts, "sector_deg": 12.0})
+    assert wider[0] == base[0] and wider[1] != base[1]  # same piece, other extent
+    explicit = _keys(d, {**opts, "slice_mm": 0.15, "size_tooth_mm": 0.06})
+    assert explicit == base  # the defaults resolved to the same lengths
+
+
+def test_rerun_is_loaded_from_cache(sector, seed_case, sector_options, mesh_cache):
+    mesh, _, _ = sector
+    t0 = time.perf_counter()
+    again, report = build_flexspline_mesh(seed_case, sector_options, cache_dir=mesh_cache, progress=False)
+    assert time.perf_counter() - t0 < 1.0
+    assert report.cached
+    assert np.array_equal(again.points, mesh.points) and np.array_equal(again.cells, mesh.cells)
+    for name, faces in mesh.face_tags.items():
+        assert np.array_equal(again.face_tags[name], faces)
+    assert not [p for p in mesh_cache.iterdir() if ".tmp" in p.name]
+
+
+def test_progress_goes_to_stderr(sector, seed_case, sector_options, mesh_cache, capsys):
+    build_flexspline_mesh(seed_case, sector_options, cache_dir=mesh_cache, progress=True)
+    out, err = capsys.readouterr()
+    assert out == "" and "[mesh] mesh loaded from cache" in err
+    build_flexspline_mesh(seed_case, sector_options, cache_dir=mesh_cache, progress=False)
+    assert capsys.readouterr() == ("", "")

@@ -1,0 +1,50 @@
+"""[material], [checks], [verify] validation and the strain recovery of the VTU output."""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fe
+from gear.case import parse_case
+from gear.errors import InputError
+from verify.settings import read_settings
+from verify.verify_command import strain_from_stress
+
+SEED = Path(__file__).resolve().parents[2] / "cases" / "seed_m03_z170.toml"
+
+
+def _settings(**sections):
+    raw = tomllib.loads(SEED.read_text())
+    for name, table in sections.items():
+        raw.setdefault(name, {}).update(table)
+    return read_settings(parse_case(raw))
+
+
+def test_seed_settings():
+    s = _settings()
+    assert s.material.yield_strength_mpa == 835.0 and s.material.youngs_modulus_mpa == 206000.0
+    assert s.wave_generator == "cam" and s.min_yield_margin == 0.5
+
+
+@pytest.mark.parametrize("sections, field", [
+    ({"material": {"yield_mpa": 1.0}}, "material.yield_mpa"),
+    ({"material": {"poisson_ratio": 0.5}}, "material.poisson_ratio"),
+    ({"material": {"ultimate_strength_mpa": 500.0}}, "material.ultimate_strength_mpa"),
+    ({"verify": {"wave_generator": "magic"}}, "verify.wave_generator"),
+    ({"checks": {"min_margin": 0.1}}, "checks.min_margin"),
+])
+def test_bad_settings_name_the_key(sections, field):
+    with pytest.raises(InputError) as info:
+        _settings(**sections)
+    assert info.value.field == field
+
+
+def test_strain_from_stress_inverts_hooke():
+    rng = np.random.default_rng(0)
+    eps = rng.normal(size=(20, 3, 3)) * 1e-3
+    eps = 0.5 * (eps + eps.transpose(0, 2, 1))
+    sigma = fe.Material(206000.0, 0.3).stress(eps)
+    assert np.allclose(strain_from_stress(sigma, 206000.0, 0.3), eps, rtol=1e-12, atol=1e-15)

@@ -1,0 +1,64 @@
+"""report.md of a verification (the JSON is verify.run.report_dict)."""
+from __future__ import annotations
+
+from typing import Any
+
+
+def _fmt(value: float | None, scale: float = 1.0, digits: int = 2) -> str:
+    return "-" if value is None else f"{value * scale:.{digits}f}"
+
+
+def format_markdown(report: dict[str, Any]) -> str:
+    """People's version of report.json, with the plots."""
+    verdict = "PASSED" if report["passed"] else "FAILED"
+    model = report["model"]
+    res = report["contact"]["residuals"]
+    out = [
+        f"# FE contact verification: {report['case']} - {verdict}", "",
+        f"Wave-generator angle {report['wave_generator_angle_deg']:g} deg; {model['symmetry']}; "
+        f"{model['width']} ({model['modelled_width_mm']:g} mm of {model['face_width_mm']:g} mm; forces "
+        f"scaled to the face width); wave generator: {model['wave_generator_loading']}; "
+        f"{model['elements']:,} quadratic tetrahedra, {model['dof']:,} DOF, solver {model['solver']}.", "",
+        "## Elastic check", "",
+        "| quantity | value |", "|---|---:|",
+        f"| max von Mises, recovered nodal | {report['max_von_mises_mpa']:.1f} MPa |",
+        f"| max von Mises, raw element | {report['max_von_mises_element_mpa']:.1f} MPa |",
+        f"| location | {report['max_von_mises_location']}, tooth {report['max_von_mises_tooth']} |",
+        f"| yield strength | {report['yield_strength_mpa']:.0f} MPa |",
+        f"| yield margin (nodal / element) | {report['yield_margin']:.3f} / {report['yield_margin_element']:.3f} "
+        f"(required >= {report['min_yield_margin']:g}) |",
+        f"| max von Mises without the circular spline | "
+        f"{report['max_von_mises_without_circular_spline_mpa']:.1f} MPa |",
+        f"| share of the maximum caused by the tooth interference | "
+        f"{100 * report['interference_share_of_max_stress']:.1f} % |", "",
+        "## FE contact against the rigid-geometry gap model", "",
+        f"Teeth in contact (FE): {report['teeth_in_contact_fe']}  ",
+        f"Teeth with negative rigid clearance: {report['teeth_negative_rigid']}", "",
+        "| tooth | phi [deg] | rigid clearance [um] | FE gap [um] | contact force [N] | accommodated [um] |",
+        "|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in report["per_tooth"]:
+        if r["rigid_clearance_mm"] is None and not r["in_contact_fe"]:
+            continue
+        out.append(f"| {r['tooth']} | {r['phi_deg']:.2f} | {_fmt(r['rigid_clearance_mm'], 1e3, 3)} | "
+                   f"{_fmt(r['fe_gap_mm'], 1e3, 3)} | {r['contact_force_n']:.2f} | "
+                   f"{_fmt(r['accommodation_mm'], 1e3, 3)} |")
+    out += ["", "![clearance and FE gaps](clearance_fe.png)", "", "![contact forces](contact_forces.png)", "",
+            "![von Mises](von_mises.png)", "",
+            "## Contact solution", "",
+            f"{report['contact']['iterations']} geometric iterations, {report['contact']['candidates']} "
+            f"candidate rows, {report['contact']['compliance_solves']} compliance solves; residuals: "
+            + ", ".join(f"{k} {v:.2e}" for k, v in res.items()), ""]
+    if "refinement" in report:
+        r = report["refinement"]
+        out += ["## Discretization uncertainty (--refine)", "",
+                f"Mesh sizes / {r['refine_factor']:g} ({r['fine_dof']:,} DOF): max von Mises "
+                f"{r['max_von_mises_fine_mpa']:.1f} MPa nodal ({100 * r['max_von_mises_change_rel']:+.1f} %), "
+                f"{r['max_von_mises_element_fine_mpa']:.1f} MPa element; yield margin {r['yield_margin_fine']:.3f} "
+                f"({r['yield_margin_change']:+.3f}).", ""]
+    if report["findings"]:
+        out += ["## Design checks", ""] + [f"- **{f['severity']}** `{f['check']}`: {f['message']}"
+                                           for f in report["findings"]] + [""]
+    out += ["## Timings", "", "| step | s |", "|---|---:|"]
+    out += [f"| {k} | {v:.2f} |" for k, v in report["timings_s"].items()]
+    return "\n".join(out) + "\n"
