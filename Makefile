@@ -16,8 +16,13 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $@
 
+# The verdict is swg's exit code (0 pass, 1 a margin fails, 2 error); `make verify` reports a
+# failed margin as the result it is and fails only on errors.
 verify: setup
 	$(VENV)/bin/swg gap $(CASE)
+	$(VENV)/bin/swg verify $(CASE); rc=$$?; \
+	if [ $$rc -eq 1 ]; then echo "make verify: the design FAILS its margin check (see results/)"; \
+	elif [ $$rc -ne 0 ]; then exit $$rc; fi
 
 test: setup
 	$(PY) -m pytest -q -m "not slow"

@@ -90,7 +90,7 @@ def main() -> None:
             print(f"{size:>5} {backend:>8} {r['dofs']:>9,} {r['assembly_s']:>8.2f}s {r['factor_solve_s']:>12.2f}s "
                   f"{r['ten_rhs_s']:>7.2f}s {r['estimate_gib']:>8.2f}G {r['peak_rss_gib']:>8.2f}G {ratio:>10}",
                   flush=True)
-            print(f"      timings: " + ", ".join(f"{k} {v:.2f}s" for k, v in r["timings"].items()), flush=True)
+            print("      timings: " + ", ".join(f"{k} {v:.2f}s" for k, v in r["timings"].items()), flush=True)
 
 
 if __name__ == "__main__":

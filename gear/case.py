@@ -202,16 +202,20 @@ def _sub(raw: dict, name: str) -> dict[str, Any]:
     return _validated({f"gear.{name}": gear.get(name, {})}, f"gear.{name}")
 
 
-def read_case(path: str | Path) -> CaseFile:
-    """Read and validate a case file; InputError for a missing file or bad TOML too."""
+def read_raw_case(path: str | Path) -> dict:
+    """The parsed TOML document of a case file; InputError for a missing file or bad TOML."""
     p = Path(path)
     if not p.is_file():
         raise InputError("case", str(path), "no such case file")
     try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as err:
         raise InputError("case", str(path), f"is not valid TOML ({err})") from None
-    return parse_case(raw, p)
+
+
+def read_case(path: str | Path) -> CaseFile:
+    """Read and validate a case file."""
+    return parse_case(read_raw_case(path), Path(path))
 
 
 def case_to_toml(case: CaseFile, name: str | None = None,

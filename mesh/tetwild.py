@@ -16,7 +16,11 @@ ramp to h_rim at the bore.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import tempfile
 import warnings
+from collections.abc import Iterator
 
 import numpy as np
 import pytetwild
@@ -66,14 +70,26 @@ def sizing_grid(outline: HalfPitchOutline, width_mm: float, size_tooth_mm: float
     return tets
 
 
+@contextlib.contextmanager
+def _scratch_directory() -> Iterator[None]:
+    """Run inside a temporary working directory: fTetWild writes __tracked_surface.stl there."""
+    previous = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="swg-tetwild-") as scratch:
+        os.chdir(scratch)
+        try:
+            yield
+        finally:
+            os.chdir(previous)
+
+
 def tetrahedralize_piece(outline: HalfPitchOutline, width_mm: float, size_tooth_mm: float,
                          size_rim_mm: float, envelope_mm: float,
                          num_opt_iter: int) -> tuple[np.ndarray, np.ndarray]:
     """pytetwild tetrahedra of the half-pitch prism: points (n, 3) mm, cells (m, 4) VTK order."""
     surface = prism_surface(outline, width_mm, envelope_mm, size_tooth_mm / 4.0)
     diag = float(np.linalg.norm(np.ptp(surface.points, axis=0)))
-    with warnings.catch_warnings():  # pytetwild 0.4.2 uses a deprecated pyvista accessor
-        warnings.simplefilter("ignore", PyVistaDeprecationWarning)
+    with warnings.catch_warnings(), _scratch_directory():
+        warnings.simplefilter("ignore", PyVistaDeprecationWarning)  # pytetwild 0.4.2's accessor
         grid = pytetwild.tetrahedralize_pv(
             surface, edge_length_abs=size_rim_mm, epsilon=envelope_mm / diag,
             num_opt_iter=num_opt_iter, sizing_field=sizing_grid(

@@ -1,5 +1,8 @@
-"""The `swg` command line. Exit codes: 0 success, 1 a margin check failed, 2 bad input
-or a failed computation (one-line reason on stderr, no traceback)."""
+"""swg: FE contact verification of zero-backlash strain wave gear designs.
+
+Exit codes: 0 success, 1 a margin check failed, 2 bad input or a failed computation
+(one-line reason on stderr, no traceback).
+"""
 from __future__ import annotations
 
 import argparse
@@ -14,24 +17,23 @@ from .verify_command import add_mesh_arguments, add_verify_arguments, run_mesh, 
 EXIT_OK, EXIT_MARGIN, EXIT_ERROR = 0, 1, 2
 
 
+COMMANDS = (
+    ("verify", "FE contact verification of the design (exit 1 if a margin fails)", add_verify_arguments, run_verify),
+    ("gap", "rigid-geometry clearance along the engagement zone", add_gap_arguments, run_gap),
+    ("correct", "search the profile-shift correction delta xi_f", add_correct_arguments, run_correct),
+    ("mesh", "mesh the flexspline rim (results/<name>/mesh.vtu)", add_mesh_arguments, run_mesh),
+    ("sweep", "run many candidates varying case keys (table and plots)", add_sweep_arguments, run_sweep),
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="swg", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="swg", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("gap", help="rigid-geometry clearance along the engagement zone")
-    add_gap_arguments(p)
-    p.set_defaults(run=run_gap)
-    p = sub.add_parser("correct", help="search the profile-shift correction delta xi_f")
-    add_correct_arguments(p)
-    p.set_defaults(run=run_correct)
-    p = sub.add_parser("mesh", help="mesh the flexspline rim (results/<name>/mesh.vtu)")
-    add_mesh_arguments(p)
-    p.set_defaults(run=run_mesh)
-    p = sub.add_parser("verify", help="FE contact verification of the design (exit 1 if a margin fails)")
-    add_verify_arguments(p)
-    p.set_defaults(run=run_verify)
-    p = sub.add_parser("sweep", help="run many candidates varying case keys (table and plots)")
-    add_sweep_arguments(p)
-    p.set_defaults(run=run_sweep)
+    for name, text, add_arguments, run in COMMANDS:
+        p = sub.add_parser(name, help=text)
+        add_arguments(p)
+        p.set_defaults(run=run)
     return parser
 
 

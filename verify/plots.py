@@ -79,7 +79,7 @@ def render_von_mises(path: Path, verification, teeth_shown: int = 3) -> None:
     angle = np.arctan2(mesh.points[tris, 1], mesh.points[tris, 0]).mean(axis=1)
     tris = tris[angle <= limit]
     tri = Triangulation(deformed[:, 0], deformed[:, 1], tris)
-    fig, ax = plt.subplots(figsize=(9, 5), dpi=130)
+    fig, ax = plt.subplots(figsize=(6.5, 8), dpi=130)
     shade = ax.tripcolor(tri, vm, shading="gouraud", cmap="turbo")
     cs = verification.pair.circular.outline(0.002)
     pitch = verification.pair.circular.pitch_angle_rad
@@ -95,8 +95,9 @@ def render_von_mises(path: Path, verification, teeth_shown: int = 3) -> None:
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     s = verification.summary
-    ax.set_title(f"von Mises on the deformed flexspline (true scale) near the major axis; "
-                 f"max {s.max_nodal_mpa:.0f} MPa ({s.location}, tooth {s.tooth})", fontsize=9)
+    ax.set_title(f"von Mises on the deformed flexspline near the major axis (true scale)\n"
+                 f"max {s.max_nodal_mpa:.0f} MPa ({s.location}, tooth {s.tooth}); grey: circular spline",
+                 fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -12,8 +12,11 @@ raise InputError naming the key. Units: MPa for stresses, mm for lengths.
             solver = "auto" | "pardiso" | "cholmod" | "splu" | "amg-cg"
             contact_tolerance_mm (default 1e-7), obstacle_spacing_mm (polyline spacing of
             the circular-spline obstacle before exact refinement, default 0.005),
-            contact_constraint = "weighted" (weighted gaps per face corner, default) or
-            "nodal" (no surface node penetrates; more compliance columns)
+            contact_constraint = "weighted" (default: gaps weighted over the faces around each
+            face corner; robust, but a sharp tip-corner node may sit a few micrometres inside
+            the circular spline on a coarse mesh, which the report shows as the nodal FE gap)
+            or "nodal" (no surface node penetrates; about 1.3x the time, and it diverged on
+            the seed case's squeeze in a trial)
 """
 from __future__ import annotations
 

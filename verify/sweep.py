@@ -15,18 +15,16 @@ import copy
 import csv
 import io
 import itertools
-import json
 import os
 import sys
 import time
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gear.case import parse_case
+from gear.case import parse_case, read_raw_case
 from gear.errors import DesignError, InputError
 
 from .output import ResultFolder
@@ -169,14 +167,8 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_sweep(args: argparse.Namespace) -> int:
-    path = Path(args.case)
-    if not path.is_file():
-        raise InputError("case", str(path), "no such case file")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise InputError("case", str(path), f"is not valid TOML ({err})") from None
-    base = parse_case(raw, path)
+    raw = read_raw_case(args.case)
+    base = parse_case(raw, Path(args.case))
     varied = [parse_vary(v) for v in args.vary]
     todo = candidates(raw, varied)
     keys = [k for k, _ in varied]

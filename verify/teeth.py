@@ -3,9 +3,11 @@
 For each flexspline tooth k of the model (undeformed angle phi_k = 2 pi k / Z_f from the
 major axis): the rigid clearance H(phi_k) of the gap model (None beyond the exit angle,
 where the tooth is out of engagement), the FE gap after loading (smallest signed distance
-of the tooth's surface nodes to the circular spline, deformed positions), the contact force
-on the tooth (N, full face width), and the elastic accommodation FE gap - H of an
-interference. Lengths in mm.
+of the tooth's surface nodes to the circular spline, deformed positions), the smallest
+constraint-row gap (the gap the contact solver enforces: weighted over the faces around a
+face corner by default, so a sharp tip corner node may sit inside by up to about a
+micrometre while its row gap is 0), the contact force on the tooth (N, full face width),
+and the elastic accommodation FE gap - H of an interference. Lengths in mm.
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ class ToothRow:
     phi_deg: float
     rigid_clearance_mm: float | None
     fe_gap_mm: float
+    fe_row_gap_mm: float
     contact_force_n: float
     in_contact_fe: bool
     accommodation_mm: float | None
@@ -56,6 +59,7 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult,
     teeth = node_tooth_index(mesh)
     z_f = pair.design.teeth_flexspline
     exit_angle = pair.exit_angle_rad()
+    row_tooth = teeth[surface.row_nodes]
     rows = []
     for k in np.unique(teeth[teeth >= 0]):
         nodes = np.flatnonzero(teeth == k)
@@ -66,9 +70,11 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult,
             rigid = float(pair.corner_clearance_mm(np.array([phi_wrapped])).min())
         gaps = surface.gap[nodes]
         fe_gap = float(np.nanmin(gaps)) if np.isfinite(gaps).any() else float("nan")
+        own_rows = surface.row_gap[row_tooth == k]
+        row_gap = float(own_rows.min()) if own_rows.size else float("nan")
         force = float(np.linalg.norm(surface.nodal_forces[nodes].sum(axis=0))) * width_scale
-        contact = bool(np.any(surface.status[nodes] == 1))
+        contact = bool(np.any(surface.multipliers[row_tooth == k] > 0.0))
         accommodation = None if rigid is None or rigid >= 0.0 else fe_gap - rigid
-        rows.append(ToothRow(int(k), float(np.degrees(phi_wrapped)), rigid, fe_gap, force, contact,
+        rows.append(ToothRow(int(k), float(np.degrees(phi_wrapped)), rigid, fe_gap, row_gap, force, contact,
                              accommodation))
     return rows

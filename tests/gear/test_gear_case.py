@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import tomllib
 
-import numpy as np
 import pytest
 
 from gear.case import case_to_toml, parse_case, read_case

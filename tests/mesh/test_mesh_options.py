@@ -53,6 +53,7 @@ def test_sizes_checked_against_the_geometry(seed_case):
 def test_case_file_mesh_table(tmp_path, seed_case):
     text = seed_case.path.read_text() if seed_case.path else None
     assert text is not None
+    text = text.split("\n[mesh]")[0]               # the seed's own [mesh] table is replaced
     good = tmp_path / "good.toml"
     good.write_text(text + '\n[mesh]\nextent = "sector"\nsector_deg = 10.0\n')
     plan = plan_mesh(good)

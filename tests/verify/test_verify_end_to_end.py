@@ -39,11 +39,20 @@ def test_report_contents(small_run):
     for r in rows.values():
         assert set(r) >= {"tooth", "phi_deg", "rigid_clearance_mm", "fe_gap_mm", "contact_force_n"}
         assert r["phi_deg"] == pytest.approx(3.6 * r["tooth"])
-    # contact only where the rigid model predicts interference or nearly so, and the contact
-    # closes the gap: FE gaps of teeth in contact are within the weak-enforcement tolerance
+    # contact only where the rigid model predicts interference or nearly so; a tooth in contact
+    # closes its enforced (weighted) gap; single corner nodes may sit inside by a few um on this
+    # coarse mesh (weak enforcement, shown as the nodal FE gap)
+    assert report["teeth_in_contact_fe"]
     for k in report["teeth_in_contact_fe"]:
         assert rows[k]["rigid_clearance_mm"] is not None and rows[k]["rigid_clearance_mm"] < 0.002
         assert rows[k]["contact_force_n"] > 0.0
+        assert abs(rows[k]["fe_row_gap_mm"]) < 1e-6
+        assert rows[k]["fe_gap_mm"] > -0.005
+    assert min(r["fe_row_gap_mm"] for r in rows.values()) > -1e-6
+    # the teeth with the deepest rigid interference are in contact in the FE
+    deepest = min((r for r in rows.values() if r["rigid_clearance_mm"] is not None),
+                  key=lambda r: r["rigid_clearance_mm"])
+    assert deepest["tooth"] in report["teeth_in_contact_fe"]
     far = [r for r in rows.values() if r["rigid_clearance_mm"] is not None and r["rigid_clearance_mm"] > 0.01]
     assert far and all(not r["in_contact_fe"] for r in far)
     assert report["contact"]["residuals"]["max_penetration"] < 1e-6
