@@ -152,3 +152,28 @@ def test_hard_squeeze_needs_the_curvature_stiffness(ring):
     except fe.FEError:
         plain = np.inf
     assert result.iterations < plain
+
+
+@pytest.mark.parametrize("curvature", [True, "always"])
+def test_warm_start_from_a_subset_of_pairs_gives_the_same_solution(ring, exact, squeezed, curvature):
+    """Starting the squeeze from the cam-only solution (as the gear verification does) and
+    with the curvature stiffness from the first step converges to the cold-start result."""
+    from fe.obstacles import Cylinder
+    mesh, _, _, system = ring
+    pairs = [ContactPair(cam_obstacle(), "inner"),          # same name as in `exact`
+             ContactPair(Cylinder(25.29, body="inside"), "outer", name="spline")]
+    warm = solve_contact(mesh, system, np.zeros(mesh.n_dofs), pairs,
+                         ContactOptions(curvature=curvature, probe_spacing=0.0), initial=exact)
+    cold = squeezed["weighted"]
+    assert warm.residuals.max_penetration <= 1e-8
+    assert np.allclose(warm.surfaces["spline"].force, cold.surfaces["spline"].force, rtol=1e-5)
+    assert np.allclose(warm.u, cold.u, atol=1e-7)
+
+
+def test_warm_start_must_come_from_the_same_rows(ring, exact):
+    mesh, _, _, system = ring
+    with pytest.raises(fe.FEInputError, match="initial"):
+        solve_contact(mesh, system, np.zeros(mesh.n_dofs), ContactPair(cam_obstacle(), "inner"),
+                      ContactOptions(constraint="nodal"), initial=exact)
+    with pytest.raises(fe.FEInputError, match="curvature"):
+        ContactOptions(curvature="sometimes")
