@@ -104,3 +104,13 @@ def test_seed_case_end_to_end(tmp_path):
     assert code == (0 if report["passed"] else 1)
     assert report["contact"]["residuals"]["max_penetration"] < 1e-6
     assert 0 in report["teeth_in_contact_fe"]
+
+
+@pytest.mark.slow
+def test_refine_reports_the_change(tmp_path):
+    code = main(["verify", str(SMALL), "--refine", "--out", str(tmp_path), "--quiet"])
+    report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
+    ref = report["refinement"]
+    assert code in (0, 1) and ref["fine_dof"] > report["model"]["dof"]
+    assert ref["max_von_mises_fine_mpa"] == pytest.approx(report["max_von_mises_mpa"] * (1 + ref["max_von_mises_change_rel"]))
+    assert "Discretization uncertainty" in (tmp_path / "small_m03_z100" / "report.md").read_text()
