@@ -28,6 +28,7 @@ from .topology import locate_faces
 P2_MIN_JACOBIAN_RATIO = 0.2
 """Smallest accepted det J / (6 V) of a curved element (1 for a straight one)."""
 RETRY_OPT_FACTOR = 4
+RETRIES = 3
 """pytetwild optimisation passes of the second attempt, relative to the first."""
 
 
@@ -86,15 +87,21 @@ def build_piece(outline: HalfPitchOutline, opts: ResolvedOptions,
 
     pytetwild runs are not reproducible and its optimisation stops after
     ``num_opt_iter`` passes; if the snapped piece fails the quality gate, it
-    is redone once with RETRY_OPT_FACTOR times as many passes before the
-    MeshQualityError is passed on.  ``tetwild_s`` of the result counts both runs.
+    is redone up to RETRIES times with RETRY_OPT_FACTOR times as many passes
+    before the MeshQualityError is passed on.  ``tetwild_s`` counts every run.
     """
     t0 = time.perf_counter()
     try:
         return _attempt(outline, opts, opts.num_opt_iter, t0)
     except MeshQualityError as err:
-        log(f"{err}; retrying with {RETRY_OPT_FACTOR * opts.num_opt_iter} optimisation passes")
-        return _attempt(outline, opts, RETRY_OPT_FACTOR * opts.num_opt_iter, t0)
+        passes = RETRY_OPT_FACTOR * opts.num_opt_iter
+        for retry in range(1, RETRIES + 1):
+            log(f"{err}; retry {retry}/{RETRIES} with {passes} optimisation passes")
+            try:
+                return _attempt(outline, opts, passes, t0)
+            except MeshQualityError as again:
+                err = again
+        raise err
 
 
 def _attempt(outline: HalfPitchOutline, opts: ResolvedOptions, num_opt_iter: int,

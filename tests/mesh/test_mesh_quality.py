@@ -53,7 +53,7 @@ def test_gate_rejects_flat_and_inverted_elements():
         check_quality(points, cells, 0.1, "test")
 
 
-def test_piece_is_retried_once_with_more_optimisation(monkeypatch):
+def test_piece_is_retried_with_more_optimisation(monkeypatch):
     import mesh.piece as piece_module
     from mesh import MeshOptions
 
@@ -68,11 +68,15 @@ def test_piece_is_retried_once_with_more_optimisation(monkeypatch):
     monkeypatch.setattr(piece_module, "_attempt", fake_attempt)
     opts = MeshOptions(num_opt_iter=20).resolved(0.3, 5.0)
     assert piece_module.build_piece(None, opts, messages.append) == "piece"
-    assert calls == [20, 20 * piece_module.RETRY_OPT_FACTOR] and "retrying" in messages[0]
+    assert calls == [20, 20 * piece_module.RETRY_OPT_FACTOR] and "retry 1/" in messages[0]
+
+    calls.clear()
 
     def always_bad(outline, opts, num_opt_iter, t_start):
+        calls.append(num_opt_iter)
         raise MeshQualityError("bad")
 
     monkeypatch.setattr(piece_module, "_attempt", always_bad)
     with pytest.raises(MeshQualityError):
         piece_module.build_piece(None, opts)
+    assert len(calls) == 1 + piece_module.RETRIES

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -17,11 +18,29 @@ SMALL = ROOT / "cases" / "small_m03_z100.toml"
 SEED = ROOT / "cases" / "seed_m03_z170.toml"
 
 
+DATA = Path(__file__).parent / "data"
+
+
+def _seed_cache(out: Path) -> None:
+    """Put the shipped half-pitch piece of the small case into the cache, so that CI runs
+    on a known mesh (pytetwild is not reproducible). Used only while its cache key (geometry,
+    mesh options, mesher and pytetwild versions) still matches; otherwise a new piece is made."""
+    from mesh import plan_mesh
+
+    key = plan_mesh(SMALL).piece_key[:32]
+    shipped = DATA / f"small_m03_z100-piece-{key}.npz"
+    if shipped.exists():
+        (out / ".cache").mkdir(parents=True, exist_ok=True)
+        shutil.copy(shipped, out / ".cache" / f"piece-{key}.npz")
+
+
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("verify")
+    _seed_cache(out)
     proc = subprocess.run([sys.executable, "-m", "verify.cli", "verify", str(SMALL), "--out", str(out),
                            "--json", "--quiet"], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode in (0, 1), proc.stderr[-3000:]
     return proc, out / "small_m03_z100"
 
 
@@ -81,6 +100,7 @@ def test_passing_case_exits_0(tmp_path):
     case = tmp_path / "lenient.toml"
     text = SMALL.read_text().replace("min_yield_margin = 0.5", "min_yield_margin = -0.999")
     case.write_text(text.replace("[mesh]", '[verify]\nwave_generator = "prescribed"\n\n[mesh]'))
+    _seed_cache(tmp_path)
     code = main(["verify", str(case), "--out", str(tmp_path), "--quiet"])
     assert code == 0
     report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
