@@ -71,6 +71,9 @@ from .solvers import LinearSystem
 __all__ = ["ContactOptions", "ContactPair", "ContactResult", "FEContactError", "solve_contact"]
 
 _COMPLIANCE_BLOCK_BYTES = 2.0e8
+#: A residual is taken as divergence once it exceeds 1000x the best one and this length:
+#: a squeezed body may overshoot by a fraction of a millimetre on its way (mm).
+_DIVERGED_MM = 1.0
 
 
 @dataclass(frozen=True)
@@ -313,7 +316,8 @@ def solve_contact(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
             u, previous_coupling, coupling = u_plain, coupling, None
             continue
         merit = max(residuals.max_penetration, residuals.max_active_gap)
-        if iteration == opt.max_iterations or not np.isfinite(merit) or merit > max(1e3 * best_merit, 1.0):
+        if (iteration == opt.max_iterations or not np.isfinite(merit)
+                or merit > max(1e3 * best_merit, _DIVERGED_MM)):
             reason = "diverging" if iteration < opt.max_iterations else "not converged"
             raise FEContactError(f"contact {reason} after {iteration} iterations",
                                  residuals.as_dict())

@@ -83,8 +83,7 @@ class _QuadrantSymmetric(NeutralLine):
         sy = np.where(quadrant >= 2, -1.0, 1.0)
         p, nrm = self._first_quadrant(self.radius_mm * reduced)
         points = np.column_stack([sx * p[:, 0], sy * p[:, 1]])
-        axis = np.arctan2(sy * nrm[:, 1], sx * nrm[:, 0])
-        return points, np.unwrap(axis) if axis.size > 1 else axis
+        return points, np.arctan2(sy * nrm[:, 1], sx * nrm[:, 0])
 
 
 @dataclass(frozen=True)

@@ -48,8 +48,8 @@ class FEModel:
 def _check_extent(mesh: fe.TetMesh) -> None:
     missing = [t for t in ("bore", *SYMMETRY_TAGS) if t not in mesh.face_tags]
     if missing:
-        raise InputError("mesh.extent", "?", f"the verification needs the quarter ring with cut planes "
-                                             f"and a slice; the mesh lacks tags {missing}")
+        raise InputError("mesh.extent", f"a mesh without the tags {missing}",
+                         "the verification needs the quarter ring (cut planes) and a slice (end faces)")
 
 
 def circular_spline_obstacle(pair: MeshingPair, spacing_mm: float) -> PrismaticCurve:

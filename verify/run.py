@@ -94,7 +94,7 @@ def run_verification(case: CaseFile, mesh_options: MeshOptions | dict | None = N
     load = np.zeros(mesh.n_dofs)
 
     # Stage 1, the wave generator alone: the unloaded rim overlaps the circular-spline
-    # teeth by up to 0.1 mm, so the full problem starts from this state. It is also the
+    # teeth by up to 0.13 mm, so the full problem starts from this state. It is also the
     # reference without the circular spline for the interference share.
     t = time.perf_counter()
     _say(progress, "stage 1: wave generator alone")

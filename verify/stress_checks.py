@@ -34,7 +34,7 @@ class StressSummary:
 
 def _location(mesh: fe.TetMesh, node: int, r_root_mm: float) -> str:
     for tag, label in LOCATION_ORDER:
-        if tag in mesh.point_tags and node in set(mesh.point_tags[tag].tolist()):
+        if tag in mesh.point_tags and np.any(mesh.point_tags[tag] == node):
             return label
     return "rim" if np.hypot(*mesh.points[node, :2]) < r_root_mm else "tooth body"
 

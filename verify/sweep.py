@@ -52,8 +52,6 @@ def _set_key(raw: dict, dotted: str, value: Any) -> None:
         if not isinstance(table.get(part), dict):
             raise InputError("--vary", dotted, f"no table [{'.'.join(path)}] in the case file")
         table = table[part]
-    if last not in table and not isinstance(table, dict):
-        raise InputError("--vary", dotted, "not a key of the case file")
     original = table.get(last)
     table[last] = int(round(value)) if isinstance(original, int) and not isinstance(original, bool) else float(value)
 

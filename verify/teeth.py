@@ -57,17 +57,15 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult,
                   width_scale: float) -> list[ToothRow]:
     """Rows for every tooth of the model; `width_scale` = face width / modelled width."""
     teeth = node_tooth_index(mesh)
-    z_f = pair.design.teeth_flexspline
-    exit_angle = pair.exit_angle_rad()
     row_tooth = teeth[surface.row_nodes]
+    indices = np.unique(teeth[teeth >= 0])
+    phis = np.angle(np.exp(2j * np.pi * indices / pair.design.teeth_flexspline))    # wrapped to (-pi, pi]
+    engaged = np.abs(phis) <= pair.exit_angle_rad()
+    clearance = pair.corner_clearance_mm(phis).min(axis=1)
     rows = []
-    for k in np.unique(teeth[teeth >= 0]):
+    for k, phi_wrapped, in_window, h in zip(indices, phis, engaged, clearance):
         nodes = np.flatnonzero(teeth == k)
-        phi = 2.0 * np.pi * k / z_f
-        phi_wrapped = float(np.angle(np.exp(1j * phi)))
-        rigid = None
-        if abs(phi_wrapped) <= exit_angle:
-            rigid = float(pair.corner_clearance_mm(np.array([phi_wrapped])).min())
+        rigid = float(h) if in_window else None
         gaps = surface.gap[nodes]
         fe_gap = float(np.nanmin(gaps)) if np.isfinite(gaps).any() else float("nan")
         own_rows = surface.row_gap[row_tooth == k]

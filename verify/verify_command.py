@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from fe.io import write_pvd, write_vtu
+from fe.stress import to_voigt
 from gear.case import read_case
 from mesh import build_flexspline_mesh, write_mesh_vtu
 
@@ -62,7 +63,7 @@ def write_outputs(folder: ResultFolder, v: Verification, report: dict) -> None:
     mat = v.settings.material
     strain = strain_from_stress(v.stress.nodal, mat.youngs_modulus_mpa, mat.poisson_ratio)
     point_data = v.contact.point_data() | v.stress.point_data()
-    point_data["strain"] = strain[:, [0, 1, 2, 1, 0, 0], [0, 1, 2, 2, 2, 1]]
+    point_data["strain"] = to_voigt(strain)
     cell_data = v.stress.cell_data() | {"tooth": np.asarray(v.mesh.cell_data["tooth"])}
     write_vtu(folder.path("fe_0.vtu"), v.mesh, point_data, cell_data)
     write_pvd(folder.path("fe.pvd"), [(0.0, "fe_0.vtu")])
