@@ -59,18 +59,25 @@ class ConstraintSet:
         TT = self.T.T.tocsr()
         return (TT @ (K @ self.T)).tocsr()
 
-    def reduce_vector(self, f: np.ndarray) -> np.ndarray:
-        """T^T f for f (n_dofs,) or (n_dofs, k)."""
+    def reduce_vector(self, f: np.ndarray | sp.spmatrix) -> np.ndarray | sp.spmatrix:
+        """T^T f for f (n_dofs,) or (n_dofs, k), dense or sparse."""
         if self.is_selection:
-            return np.asarray(f)[self.free_dofs]
+            return f[self.free_dofs] if sp.issparse(f) else np.asarray(f)[self.free_dofs]
         return self.T.T @ f
 
-    def expand(self, q: np.ndarray, homogeneous: bool = False) -> np.ndarray:
-        """Full displacement T q + g (or T q when ``homogeneous``), (n_dofs,) or (n_dofs, k)."""
-        u = self.T @ q
+    def expand(self, q: np.ndarray, homogeneous: bool = False, dofs: np.ndarray | None = None) -> np.ndarray:
+        """Full displacement T q + g (or T q when ``homogeneous``), (n_dofs,) or (n_dofs, k);
+        only the rows ``dofs`` when given."""
+        if dofs is None:
+            T, g = self.T, self.g
+            u = T @ q
+        else:                   # gather the referenced free DOFs first (q may be (n_free, k), F order)
+            T, g = self.T[dofs], self.g[dofs]
+            used = np.unique(T.indices)
+            u = T[:, used] @ np.ascontiguousarray(q[used])
         if homogeneous:
             return u
-        return u + (self.g if u.ndim == 1 else self.g[:, None])
+        return u + (g if u.ndim == 1 else g[:, None])
 
 
 class Constraints:
@@ -206,6 +213,25 @@ class Constraints:
         self._rules.append(("mpc", (sdofs, mdofs, coef)))
         return self
 
+    def zero_mean_rotation(self, nodes) -> "Constraints":
+        """Remove the rigid rotation about the z axis: sum_i (x_i u_y,i - y_i u_x,i) = 0.
+
+        One dependent DOF (the unclaimed in-plane DOF of ``nodes`` with the largest lever
+        arm, chosen at :meth:`build`) is expressed through the others, so the reaction is a
+        torque spread over ``nodes`` as tangential forces proportional to their distance
+        from the axis. Keep ``nodes`` to a few dozen: the rule couples all their DOFs.
+        """
+        nodes = np.unique(self._nodes(nodes))
+        if nodes.size < 2:
+            raise FEInputError("nodes", nodes, "at least two nodes off the z axis")
+        xy = self.mesh.points[nodes, :2]
+        coef = np.column_stack([-xy[:, 1], xy[:, 0]]).ravel()     # d(sum x u_y - y u_x)/du
+        if np.max(np.abs(coef)) <= 0.0:
+            raise FEInputError("nodes", "nodes on the z axis", "nodes with a lever arm about z")
+        dofs = (3 * nodes[:, None] + np.arange(2)).ravel()
+        self._rules.append(("rotation", (dofs, coef)))
+        return self
+
     def _match(self, slave_tag: str, master_tag: str, R: np.ndarray, tol: float | None) -> np.ndarray:
         slaves = self.mesh.tag_nodes(slave_tag)
         masters = self.mesh.tag_nodes(master_tag)
@@ -232,6 +258,8 @@ class Constraints:
         for kind, args in self._rules:
             if kind == "symmetry":
                 s, m, c = _symmetry_rows(*args, claimed)
+            elif kind == "rotation":
+                s, m, c = _rotation_row(*args, claimed)
             else:
                 s, m, c = args
                 keep = ~claimed[s]
@@ -297,6 +325,18 @@ def _symmetry_rows(nodes: np.ndarray, normal: np.ndarray, claimed: np.ndarray
     m = 3 * nodes[:, None] + others
     c = -normal[others] / normal[k][:, None]
     return s, m, c
+
+
+def _rotation_row(dofs: np.ndarray, coef: np.ndarray, claimed: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """u_k = -sum_{j != k} c_j / c_k u_j for the unclaimed DOF k with the largest |c_k|."""
+    score = np.abs(coef) * ~claimed[dofs]
+    k = int(np.argmax(score))
+    if score[k] <= 1e-12 * np.max(np.abs(coef)):
+        raise FEInputError("zero_mean_rotation.nodes", "nodes whose in-plane DOFs are all constrained",
+                           "at least one node with a free in-plane DOF")
+    others = np.delete(np.arange(dofs.size), k)
+    return dofs[k:k + 1], dofs[others][None, :], (-coef[others] / coef[k])[None, :]
 
 
 def _rotation(rotation) -> np.ndarray:

@@ -70,7 +70,6 @@ from .solvers import LinearSystem
 
 __all__ = ["ContactOptions", "ContactPair", "ContactResult", "FEContactError", "solve_contact"]
 
-_COMPLIANCE_BLOCK_BYTES = 2.0e8
 #: A residual is taken as divergence once it exceeds 1000x the best one and this length:
 #: a squeezed body may overshoot by a fraction of a millimetre on its way (mm).
 _DIVERGED_MM = 1.0
@@ -170,8 +169,6 @@ class _Compliance:
         self.forces = surfaces.force_operator(np.zeros((surfaces.slot_node.size, 3)), self.rows)
         self.column_normal = np.zeros((surfaces.n_rows, 3))
         self.n_solves = 0
-        n_dofs = surfaces.mesh.n_dofs
-        self.block = int(np.clip(_COMPLIANCE_BLOCK_BYTES // (16 * n_dofs), 8, 256))
 
     def update(self, new_rows: np.ndarray, stale_rows: np.ndarray, slot_normal: np.ndarray) -> None:
         """Add `new_rows` and recompute the columns of `stale_rows` with the current normals."""
@@ -193,14 +190,11 @@ class _Compliance:
         place = sp.csr_matrix((np.ones(todo.size), (np.arange(todo.size), j_all)), shape=(todo.size, m))
         padded = sp.hstack([self.forces, sp.csc_matrix((self.forces.shape[0], m - k))])
         self.forces = (padded @ sp.diags(keep) + b_todo @ place).tocsc()
-        for start in range(0, todo.size, self.block):
-            stop = min(start + self.block, todo.size)
-            w = self.system.solve(b_todo[:, start:stop].toarray(), homogeneous=True)
-            cols = np.asarray(self.forces.T @ w)
-            j = j_all[start:stop]
-            self.matrix[:, j] = cols
-            self.matrix[j, :] = cols.T
-            self.n_solves += stop - start
+        support = np.unique(self.forces.indices)          # the DOFs the rows observe
+        cols = np.asarray(self.forces[support].T @ self.system.solve_columns(b_todo, support))
+        self.matrix[:, j_all] = cols
+        self.matrix[j_all, :] = cols.T
+        self.n_solves += todo.size
         block = self.matrix[np.ix_(j_all, j_all)]
         self.matrix[np.ix_(j_all, j_all)] = 0.5 * (block + block.T)
         self.column_normal[todo] = _unit_rows(self.surfaces.row_normals(slot_normal))[todo]

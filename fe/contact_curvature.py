@@ -99,20 +99,26 @@ def curvature_coupling(surfaces: ContactSurfaces, system: LinearSystem, u: np.nd
     key = 3 * slots[which] + mode
     k = which.size
     dofs = np.unique(3 * surfaces.slot_node[:, None] + np.arange(3))
-    z = np.empty((dofs.size, k))
     todo = np.ones(k, dtype=bool)
+    z = None
     if previous is not None and previous.key.size:
         match = np.searchsorted(previous.key, key).clip(0, previous.key.size - 1)
         same = previous.key[match] == key
         same &= np.abs(np.einsum("ij,ij->i", previous.tangents[match], tangents)) > np.cos(_REUSE_ANGLE)
         tangents[same] = previous.tangents[match[same]]
-        z[:, same] = previous.z[:, match[same]]
         todo = ~same
+        if same.all() and k == previous.key.size:           # the same columns: no copy
+            z = previous.z
+        else:
+            z = np.empty((dofs.size, k))
+            z[:, same] = previous.z[:, match[same]]
+    if z is None:
+        z = np.empty((dofs.size, k))
     node_dofs = 3 * surfaces.slot_node[slots[which]][:, None] + np.arange(3)
     v = sp.csc_matrix((tangents.ravel(), (node_dofs.ravel(), np.repeat(np.arange(k), 3))),
                       shape=(surfaces.mesh.n_dofs, k))
     if todo.any():
-        z[:, todo] = system.solve(v[:, todo].toarray(), homogeneous=True)[dofs]
+        z[:, todo] = system.solve_columns(v[:, todo], dofs)
     m = np.diag(1.0 / s) - np.asarray(sp.csr_matrix(v)[dofs].T @ z)
     try:
         m_inv = np.linalg.inv(m)

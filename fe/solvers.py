@@ -137,9 +137,11 @@ class _Pardiso(_Backend):
         self.iparm = np.zeros(64, dtype=np.int32)
         # iparm (1-based): 1 non-default values, 2 ordering, 10 pivot perturbation 1e-8,
         # 11/13 no scaling/matching (SPD), 18 report factor nonzeros, 21 Bunch-Kaufman
-        # fallback, 24 = 10 improved two-level parallel factorization (fastest measured on
-        # 2 cores), 35 one-based indices
-        self.iparm[[0, 1, 9, 10, 12, 17, 20, 23, 34]] = [1, PARDISO_ORDERING, 8, 0, 0, -1, 1, 10, 0]
+        # fallback, 24 = 0 classic factorization (the two-level one, 24 = 10, factors as fast
+        # but its solves with blocks of 64 right-hand sides took 12.3 instead of 5.4 ms per
+        # right-hand side on 212k unknowns and 2 cores; contact is dominated by such solves),
+        # 35 one-based indices
+        self.iparm[[0, 1, 9, 10, 12, 17, 20, 23, 34]] = [1, PARDISO_ORDERING, 8, 0, 0, -1, 1, 0, 0]
         self._alive = False
         with progress.step("analyse", f"pardiso: ordering and symbolic analysis of {self.n:,} unknowns"):
             self._call(11, np.zeros((self.n, 1), order="F"))
@@ -156,7 +158,7 @@ class _Pardiso(_Backend):
             self._call(22, np.zeros((self.n, 1), order="F"))
 
     def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
-        x = np.zeros_like(b)
+        x = np.empty_like(b)                     # PARDISO writes every entry of the solution
         err = ctypes.c_int32(0)
         i32 = ctypes.POINTER(ctypes.c_int32)
         f64 = ctypes.POINTER(ctypes.c_double)
@@ -388,44 +390,63 @@ class LinearSystem:
         near_null = rigid_body_modes(np.asarray(points, dtype=float))[self.constraints.free_dofs]
         return _AmgCg(Kr, near_null, self._progress, limit, amg_tol, amg_maxiter)
 
-    def solve(self, f: np.ndarray, homogeneous: bool = False) -> np.ndarray:
+    def solve(self, f: np.ndarray | sp.spmatrix, homogeneous: bool = False,
+              dofs: np.ndarray | None = None) -> np.ndarray:
         """Full-space displacements (mm) for loads f (n_dofs,) or (n_dofs, k) in N.
 
         Returns T K_r^-1 T^T (f - K g) + g, or T K_r^-1 T^T f with ``homogeneous=True`` (no
-        prescribed part: compliance columns).
+        prescribed part: compliance columns). A sparse f (n_dofs, k) stays sparse until it
+        is reduced; ``dofs`` returns only those rows of the result (cheaper for many
+        right-hand sides when only a surface is observed).
         """
-        f = np.asarray(f, dtype=float)
-        if f.shape[:1] != (self.constraints.n_dofs,) or f.ndim > 2:
-            n = self.constraints.n_dofs
-            raise FEInputError("f", f"shape {f.shape}", f"({n},) or ({n}, k)")
-        k = 1 if f.ndim == 1 else f.shape[1]
+        n = self.constraints.n_dofs
+        if sp.issparse(f):
+            if f.shape[0] != n or not homogeneous:
+                raise FEInputError("f", f"sparse, shape {f.shape}", f"({n}, k) with homogeneous=True")
+            rhs = self.constraints.reduce_vector(sp.csc_matrix(f, dtype=float)).toarray(order="F")
+        else:
+            f = np.asarray(f, dtype=float)
+            if f.shape[:1] != (n,) or f.ndim > 2:
+                raise FEInputError("f", f"shape {f.shape}", f"({n},) or ({n}, k)")
+            if not homogeneous:
+                f = f - (self.K @ self.constraints.g if f.ndim == 1 else (self.K @ self.constraints.g)[:, None])
+            rhs = self.constraints.reduce_vector(f)
+        k = 1 if rhs.ndim == 1 else rhs.shape[1]
         with self._progress.step("solve", f"{self.solver}: solving for {k} right-hand side(s)"):
-            rhs = f if homogeneous else f - (self.K @ self.constraints.g if f.ndim == 1
-                                             else (self.K @ self.constraints.g)[:, None])
-            q = self.backend.solve(self.constraints.reduce_vector(rhs))
-            q = q.reshape((self.n_free,) if f.ndim == 1 else (self.n_free, f.shape[1]))
-        return self.constraints.expand(q, homogeneous=homogeneous)
+            q = self.backend.solve(rhs)
+            q = q.reshape((self.n_free,) if rhs.ndim == 1 else (self.n_free, k), order="A")
+        return self.constraints.expand(q, homogeneous=homogeneous, dofs=dofs)
 
-    def compliance(self, loads: sp.spmatrix | np.ndarray, observe: sp.spmatrix | np.ndarray | None = None,
-                   batch: int = 64) -> np.ndarray:
-        """Dense compliance observe^T T K_r^-1 T^T loads (k_obs, k), mm/N, in batches.
+    def solve_columns(self, loads: sp.spmatrix | np.ndarray, dofs: np.ndarray,
+                      block_bytes: float = 4.0e8) -> np.ndarray:
+        """Rows ``dofs`` of the homogeneous solutions T K_r^-1 T^T loads (len(dofs), k), mm,
+        for load columns (n_dofs, k) in N, solved in blocks of at most ``block_bytes`` of
+        dense right-hand sides (so that k can be in the thousands)."""
+        L = sp.csc_matrix(loads)
+        if L.shape[0] != self.constraints.n_dofs:
+            raise FEInputError("loads", f"shape {L.shape}", f"({self.constraints.n_dofs}, k)")
+        dofs = np.asarray(dofs, dtype=np.int64)
+        block = int(np.clip(block_bytes // (16 * max(self.n_free, 1)), 8, 128))
+        out = np.zeros((dofs.size, L.shape[1]))
+        for start in range(0, L.shape[1], block):
+            stop = min(start + block, L.shape[1])
+            out[:, start:stop] = self.solve(L[:, start:stop], homogeneous=True, dofs=dofs)
+        return out
+
+    def compliance(self, loads: sp.spmatrix | np.ndarray, observe: sp.spmatrix | np.ndarray | None = None
+                   ) -> np.ndarray:
+        """Dense compliance observe^T T K_r^-1 T^T loads (k_obs, k), mm/N.
 
         ``loads`` (n_dofs, k) are unit load patterns (sparse or dense), ``observe``
-        (n_dofs, k_obs) the displacement functionals (default: ``loads``). Only ``batch``
-        full-size solutions are held at a time.
+        (n_dofs, k_obs) the displacement functionals (default: ``loads``); only the
+        observed DOFs of each solution are kept.
         """
         L = sp.csc_matrix(loads)
         O = L if observe is None else sp.csc_matrix(observe)
         if L.shape[0] != self.constraints.n_dofs or O.shape[0] != self.constraints.n_dofs:
             raise FEInputError("loads/observe", (L.shape, O.shape), f"({self.constraints.n_dofs}, k) arrays")
-        if not (isinstance(batch, (int, np.integer)) and batch >= 1):
-            raise FEInputError("batch", batch, "a positive integer")
-        Ot = O.T.tocsr()
-        out = np.zeros((O.shape[1], L.shape[1]))
-        for start in range(0, L.shape[1], batch):
-            stop = min(start + batch, L.shape[1])
-            out[:, start:stop] = Ot @ self.solve(L[:, start:stop].toarray(), homogeneous=True)
-        return out
+        support = np.unique(O.indices)
+        return np.asarray(O[support].T @ self.solve_columns(L, support))
 
     def release(self) -> None:
         """Free the factorization memory."""

@@ -155,3 +155,15 @@ def neutral_line(design: GearDesign, root_radius_mm: float) -> NeutralLine:
     if design.wave_shape == "elliptical":
         return EllipticalCam(r_m, w0)
     return DoubleEccentricCam(r_m, w0)
+
+
+def circular_spline_rotation_rad(design: GearDesign, wg_angle_rad: float) -> float:
+    """Rotation of the circular spline relative to the flexspline (rad) after the wave
+    generator has turned by `wg_angle_rad` relative to the flexspline: psi (Z_c - Z_f) / Z_c.
+
+    With the flexspline held, the circular spline follows the wave generator at 1 / i, i =
+    Z_c / (Z_c - Z_f); after one flexspline pitch 2 pi / Z_f the configuration repeats,
+    rotated by that pitch, with the circular spline one of its own pitches back.
+    """
+    zf, zc = design.teeth_flexspline, design.teeth_circular
+    return float(wg_angle_rad) * (zc - zf) / zc

@@ -86,7 +86,7 @@ def evaluate_candidate(doc: dict, gap_only: bool, cache_dir: str | None) -> dict
             from .run import run_verification
             v = run_verification(case, cache_dir=None if cache_dir is None else Path(cache_dir), progress=False)
             row.update(max_von_mises_mpa=v.summary.max_nodal_mpa, yield_margin=v.summary.yield_margin,
-                       passed=v.passed, teeth_in_contact_fe=sum(r.in_contact_fe for r in v.teeth))
+                       passed=v.passed, teeth_in_contact_fe=sum(r.in_contact_fe for r in v.angles[0].teeth))
     except (InputError, DesignError, ArithmeticError, RuntimeError, ValueError) as err:
         row["error"] = f"{type(err).__name__}: {err}"
     row["time_s"] = time.perf_counter() - t0

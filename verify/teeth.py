@@ -1,7 +1,7 @@
 """Tooth-by-tooth comparison of the FE contact state with the rigid-geometry gap model.
 
-For each flexspline tooth k of the model (undeformed angle phi_k = 2 pi k / Z_f from the
-major axis): the rigid clearance H(phi_k) of the gap model (None beyond the exit angle,
+For each flexspline tooth k of the model (angle phi_k = 2 pi k / Z_f - psi from the
+wave-generator axis at angle psi): the rigid clearance H(phi_k) of the gap model (None beyond the exit angle,
 where the tooth is out of engagement), the FE gap after loading (smallest signed distance
 of the tooth's surface nodes to the circular spline, deformed positions), the smallest
 constraint-row gap (the gap the contact solver enforces: weighted over the faces around a
@@ -53,26 +53,63 @@ def node_tooth_index(mesh: fe.TetMesh) -> np.ndarray:
     return teeth
 
 
-def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult,
-                  width_scale: float) -> list[ToothRow]:
-    """Rows for every tooth of the model; `width_scale` = face width / modelled width."""
+def _labels(indices: np.ndarray, teeth: int, wg_angle_rad: float, extent: str
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row label, angle phi from the major axis (rad, wrapped to (-pi/2, pi/2]) and the
+    rotation (rad) that carries each model tooth into its row's frame.
+
+    On the half ring a tooth beyond a quarter turn from the wave-generator axis is the cyclic
+    image (turned by pi) of tooth k - Z_f / 2 on the other side of the axis, so the rows
+    cover the engagement zone on both sides; the half teeth at the two cuts join in one row.
+    """
+    phi = np.angle(np.exp(1j * (2.0 * np.pi * indices / teeth - wg_angle_rad)))
+    far = (np.abs(phi) > 0.5 * np.pi) if extent == "half" else np.zeros(indices.size, dtype=bool)
+    labels = np.where(far, indices - teeth // 2, indices)
+    phi = np.where(far, np.angle(np.exp(1j * (phi - np.pi))), phi)
+    return labels, phi, np.where(far, -np.pi, 0.0)
+
+
+def _mirror_completion(force: np.ndarray, tooth_angle_rad: float, cut_angles_rad: tuple[float, ...]) -> np.ndarray:
+    """Force (3,) on a whole tooth from the half that a symmetry plane through its centre cuts
+    off: F + M F with M the mirror about that plane (unchanged if no cut passes through it)."""
+    for cut in cut_angles_rad:
+        if abs(np.angle(np.exp(1j * (tooth_angle_rad - cut)))) < 1e-9:
+            n = np.array([-np.sin(cut), np.cos(cut), 0.0])
+            return 2.0 * force - 2.0 * n * (n @ force)
+    return force
+
+
+def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, width_scale: float,
+                  wg_angle_rad: float = 0.0, extent: str = "quarter") -> list[ToothRow]:
+    """Rows for every tooth of the model at wave-generator angle `wg_angle_rad` (rad);
+    `width_scale` = face width / modelled width; extent "quarter" (symmetry planes at 0 and
+    pi/2) or "half" (cyclic)."""
+    teeth_f = pair.design.teeth_flexspline
     teeth = node_tooth_index(mesh)
     row_tooth = teeth[surface.row_nodes]
     indices = np.unique(teeth[teeth >= 0])
-    phis = np.angle(np.exp(2j * np.pi * indices / pair.design.teeth_flexspline))    # wrapped to (-pi, pi]
-    engaged = np.abs(phis) <= pair.exit_angle_rad()
-    clearance = pair.corner_clearance_mm(phis).min(axis=1)
+    labels, phis, turns = _labels(indices, teeth_f, wg_angle_rad, extent)
+    cuts = (0.0, 0.5 * np.pi) if extent == "quarter" else ()
     rows = []
-    for k, phi_wrapped, in_window, h in zip(indices, phis, engaged, clearance):
-        nodes = np.flatnonzero(teeth == k)
-        rigid = float(h) if in_window else None
+    for label in np.unique(labels):
+        members = np.flatnonzero(labels == label)
+        phi = float(phis[members[0]])
+        force = np.zeros(3)
+        for m in members:
+            nodes = teeth == indices[m]
+            part = surface.nodal_forces[nodes].sum(axis=0)
+            c, s = np.cos(turns[m]), np.sin(turns[m])
+            part = np.array([c * part[0] - s * part[1], s * part[0] + c * part[1], part[2]])
+            force += _mirror_completion(part, 2.0 * np.pi * indices[m] / teeth_f, cuts)
+        nodes = np.isin(teeth, indices[members])
         gaps = surface.gap[nodes]
         fe_gap = float(np.nanmin(gaps)) if np.isfinite(gaps).any() else float("nan")
-        own_rows = surface.row_gap[row_tooth == k]
-        row_gap = float(own_rows.min()) if own_rows.size else float("nan")
-        force = float(np.linalg.norm(surface.nodal_forces[nodes].sum(axis=0))) * width_scale
-        contact = bool(np.any(surface.multipliers[row_tooth == k] > 0.0))
+        own = np.isin(row_tooth, indices[members])
+        row_gap = float(surface.row_gap[own].min()) if own.any() else float("nan")
+        contact = bool(np.any(surface.multipliers[own] > 0.0))
+        engaged = abs(phi) <= pair.exit_angle_rad()
+        rigid = float(pair.corner_clearance_mm(np.array([phi])).min()) if engaged else None
         accommodation = None if rigid is None or rigid >= 0.0 else fe_gap - rigid
-        rows.append(ToothRow(int(k), float(np.degrees(phi_wrapped)), rigid, fe_gap, row_gap, force, contact,
-                             accommodation))
+        rows.append(ToothRow(int(label), float(np.degrees(phi)), rigid, fe_gap, row_gap,
+                             float(np.linalg.norm(force)) * width_scale, contact, accommodation))
     return rows

@@ -33,6 +33,9 @@ def add_verify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print only report.json on stdout")
     p.add_argument("--refine", action="store_true",
                    help="repeat on a mesh 1.5x finer and report the change of the maximum stress and margin")
+    p.add_argument("--wg-angles", type=int, default=1, metavar="N",
+                   help="solve N wave-generator angles spread over one flexspline pitch on a half ring "
+                        "(default 1: angle 0 on the quarter ring); writes fe_0..fe_<N-1>.vtu and fe.pvd")
 
 
 def _cache(args: argparse.Namespace) -> Path | None:
@@ -58,20 +61,32 @@ def strain_from_stress(stress: np.ndarray, youngs_modulus_mpa: float, poisson_ra
 
 
 def write_outputs(folder: ResultFolder, v: Verification, report: dict) -> None:
-    """mesh.vtu, fe_0.vtu + fe.pvd, report.json, report.md and the plots."""
+    """mesh.vtu, fe_<k>.vtu per wave-generator angle + fe.pvd (time = angle in degrees),
+    report.json, report.md and the plots."""
     write_mesh_vtu(folder.path("mesh.vtu"), v.mesh)
     mat = v.settings.material
-    strain = strain_from_stress(v.stress.nodal, mat.youngs_modulus_mpa, mat.poisson_ratio)
-    point_data = v.contact.point_data() | v.stress.point_data()
-    point_data["strain"] = to_voigt(strain)
-    cell_data = v.stress.cell_data() | {"tooth": np.asarray(v.mesh.cell_data["tooth"])}
-    write_vtu(folder.path("fe_0.vtu"), v.mesh, point_data, cell_data)
-    write_pvd(folder.path("fe.pvd"), [(0.0, "fe_0.vtu")])
+    cell_tooth = {"tooth": np.asarray(v.mesh.cell_data["tooth"])}
+    series = []
+    for k, state in enumerate(v.angles):
+        strain = strain_from_stress(state.stress.nodal, mat.youngs_modulus_mpa, mat.poisson_ratio)
+        point_data = state.contact.point_data() | state.stress.point_data() | {"strain": to_voigt(strain)}
+        if v.fatigue is not None:
+            point_data["fatigue_margin"] = _on_nodes(v.mesh.n_nodes, v.fatigue.nodes, v.fatigue.margins)
+        write_vtu(folder.path(f"fe_{k}.vtu"), v.mesh, point_data, state.stress.cell_data() | cell_tooth)
+        series.append((float(np.degrees(state.wg_angle_rad)), f"fe_{k}.vtu"))
+    write_pvd(folder.path("fe.pvd"), series)
     folder.write_json("report.json", report)
     folder.write_text("report.md", format_markdown(report))
     plot_gap_comparison(folder.path("clearance_fe.png"), v)
     plot_contact_forces(folder.path("contact_forces.png"), v)
     render_von_mises(folder.path("von_mises.png"), v)
+
+
+def _on_nodes(n_nodes: int, nodes: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """A point field that is NaN except at `nodes` (finite values capped at 1e3)."""
+    out = np.full(n_nodes, np.nan)
+    out[nodes] = np.minimum(values, 1e3)
+    return out
 
 
 REFINE_FACTOR = 1.5
@@ -82,7 +97,7 @@ def _refinement(case, coarse: Verification, args: argparse.Namespace) -> dict:
     sizes = {"size_tooth_mm": coarse.mesh_report.size_tooth_mm / REFINE_FACTOR,
              "size_rim_mm": coarse.mesh_report.size_rim_mm / REFINE_FACTOR}
     fine = run_verification(case, mesh_options=dict(case.sections.get("mesh", {})) | sizes,
-                            cache_dir=_cache(args), progress=not args.quiet)
+                            cache_dir=_cache(args), progress=not args.quiet, wg_angles=args.wg_angles)
     a, b = coarse.summary, fine.summary
     return {"refine_factor": REFINE_FACTOR, "fine_mesh_sizes_mm": sizes, "fine_dof": fine.mesh.n_dofs,
             "max_von_mises_fine_mpa": b.max_nodal_mpa, "max_von_mises_element_fine_mpa": b.max_element_mpa,
@@ -93,12 +108,16 @@ def _refinement(case, coarse: Verification, args: argparse.Namespace) -> dict:
 
 def run_verify(args: argparse.Namespace) -> int:
     case = read_case(args.case)
-    v = run_verification(case, cache_dir=_cache(args), progress=not args.quiet)
+    v = run_verification(case, cache_dir=_cache(args), progress=not args.quiet, wg_angles=args.wg_angles)
     report = report_dict(v)
     if args.refine:
         report["refinement"] = _refinement(case, v, args)
     with ResultFolder(args.out, case.name) as folder:
         write_outputs(folder, v, report)
+    if not args.quiet:
+        for f in v.findings:
+            if f.severity == "warning":
+                print(f"swg verify: warning ({f.check}): {f.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(report))
     else:
@@ -110,7 +129,11 @@ def run_verify(args: argparse.Namespace) -> int:
               f"{report['teeth_negative_rigid']}")
         print(f"written: {Path(args.out) / case.name}/report.md, report.json, fe.pvd, ...")
     if not v.passed:
-        print(f"swg verify: margin check failed: yield margin {v.summary.yield_margin:.3f} < "
-              f"{v.settings.min_yield_margin:g}", file=sys.stderr)
+        reasons = []
+        if v.summary.yield_margin < v.settings.min_yield_margin:
+            reasons.append(f"yield margin {v.summary.yield_margin:.3f} < {v.settings.min_yield_margin:g}")
+        if not v.fatigue_passed:
+            reasons.append(f"Goodman fatigue margin {v.fatigue.margin:.3f} < {v.settings.min_fatigue_margin:g}")
+        print(f"swg verify: margin check failed: {'; '.join(reasons)}", file=sys.stderr)
         return EXIT_MARGIN
     return EXIT_OK

@@ -124,3 +124,46 @@ def test_fix_value_shapes_and_precedence():
     assert 3 * 3 + 2 in set(built.dependent_dofs)
     with pytest.raises(fe.FEInputError, match="values_mm"):
         fe.Constraints(mesh).fix([0, 1], (0, 1, 2), [1.0, 2.0, 3.0, 4.0])
+
+
+def test_zero_mean_rotation_on_a_cyclic_half_ring():
+    """A half ring with cyclic symmetry u(theta + pi) = R(pi) u(theta) keeps only the rigid
+    rotation about z free; zero_mean_rotation removes it. Under internal pressure the Lame
+    solution follows with no rotation; under tangential nodal forces (a torque T) the
+    constraint reacts with tangential forces lambda r on its nodes that carry -T."""
+    a, b, p = 10.0, 15.0, 20.0
+    mesh = fe.primitives.cylinder_sector(a, b, np.pi, 1.0, (3, 16, 1), order=2)
+    K = fe.assemble_stiffness(mesh, MAT)
+    inner = np.intersect1d(mesh.tag_nodes("inner"), mesh.tag_nodes("zmin"))
+    inner = inner[np.isin(inner, np.concatenate([mesh.tag_nodes("theta0"), mesh.tag_nodes("theta1")]),
+                          invert=True)][::3]
+
+    def constraints():
+        return (fe.Constraints(mesh).periodic(("theta1", "theta0"), np.pi).symmetry("zmin").symmetry("zmax")
+                .zero_mean_rotation(inner))
+
+    with pytest.raises(fe.FESolverError, match="rigid-body"):
+        fe.LinearSystem(K, fe.Constraints(mesh).periodic(("theta1", "theta0"), np.pi).symmetry("zmin")
+                        .symmetry("zmax"), progress=False)
+    system = fe.LinearSystem(K, constraints(), progress=False)
+    x = mesh.points
+    r = np.hypot(x[:, 0], x[:, 1])
+    u = system.solve(fe.pressure_load(mesh, "inner", p)).reshape(-1, 3)
+    ur = (u[:, 0] * x[:, 0] + u[:, 1] * x[:, 1]) / r
+    ut = (-u[:, 0] * x[:, 1] + u[:, 1] * x[:, 0]) / r
+    c1 = p * a**2 / (b**2 - a**2)
+    exact = (1 + NU) / E * ((1 - 2 * NU) * c1 * r + c1 * b**2 / r)
+    assert np.max(np.abs(ur - exact)) < 1e-3 * exact.max()
+    assert np.max(np.abs(ut)) < 1e-3 * exact.max()          # below the radial discretisation error
+
+    outer = mesh.tag_nodes("outer")
+    f = np.zeros((mesh.n_nodes, 3))
+    f[outer, 0], f[outer, 1] = -x[outer, 1] / r[outer], x[outer, 0] / r[outer]    # 1 N tangential each
+    torque = float(np.sum(r[outer]))
+    u = system.solve(f.ravel()).reshape(-1, 3)
+    assert abs(np.sum(x[inner, 0] * u[inner, 1] - x[inner, 1] * u[inner, 0])) < 1e-12 * np.abs(u).max()
+    reaction = (K @ u.ravel()).reshape(-1, 3) - f                   # nonzero only where constrained
+    moment = x[:, 0] * reaction[:, 1] - x[:, 1] * reaction[:, 0]
+    assert moment[inner].sum() == pytest.approx(-torque, rel=1e-9)
+    tangential = (-x[inner, 1] * reaction[inner, 0] + x[inner, 0] * reaction[inner, 1]) / r[inner]
+    assert np.allclose(tangential, tangential[0], rtol=1e-6)            # lambda r, equal radii

@@ -79,7 +79,12 @@ def test_compliance_matches_columns(problem):
     system = fe.LinearSystem(K, cons, progress=False)
     dofs = 3 * mesh.tag_nodes("xmax")[:5] + 2
     L = sp.csc_matrix((np.ones(dofs.size), (dofs, np.arange(dofs.size))), shape=(mesh.n_dofs, dofs.size))
-    C = system.compliance(L, batch=2)
+    C = system.compliance(L)
     full = system.solve(L.toarray(), homogeneous=True)[dofs]
     assert np.allclose(C, full) and np.allclose(C, C.T, rtol=1e-8)
+    # sparse loads, observed rows only, in blocks of 8 columns: the same numbers
+    many = sp.hstack([L] * 5).tocsc()
+    part = system.solve_columns(many, dofs, block_bytes=1.0)
+    assert np.allclose(part, np.hstack([full] * 5), rtol=1e-12, atol=0.0)
+    assert np.allclose(system.solve(many, homogeneous=True, dofs=dofs), part, rtol=1e-12, atol=0.0)
     assert np.all(np.linalg.eigvalsh(0.5 * (C + C.T)) > 0)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -11,33 +10,19 @@ import meshio
 import numpy as np
 import pytest
 
+from gear.case import read_case
 from verify.cli import main
+from verify.run import report_dict, run_verification
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "cases" / "small_m03_z100.toml"
 SEED = ROOT / "cases" / "seed_m03_z170.toml"
 
 
-DATA = Path(__file__).parent / "data"
-
-
-def _seed_cache(out: Path) -> None:
-    """Put the shipped half-pitch piece of the small case into the cache, so that CI runs
-    on a known mesh (pytetwild is not reproducible). Used only while its cache key (geometry,
-    mesh options, mesher and pytetwild versions) still matches; otherwise a new piece is made."""
-    from mesh import plan_mesh
-
-    key = plan_mesh(SMALL).piece_key[:32]
-    shipped = DATA / f"small_m03_z100-piece-{key}.npz"
-    if shipped.exists():
-        (out / ".cache").mkdir(parents=True, exist_ok=True)
-        shutil.copy(shipped, out / ".cache" / f"piece-{key}.npz")
-
-
 @pytest.fixture(scope="module")
-def small_run(tmp_path_factory):
+def small_run(tmp_path_factory, seed_cache):
     out = tmp_path_factory.mktemp("verify")
-    _seed_cache(out)
+    seed_cache(out)
     proc = subprocess.run([sys.executable, "-m", "verify.cli", "verify", str(SMALL), "--out", str(out),
                            "--json", "--quiet"], capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode in (0, 1), proc.stderr[-3000:]
@@ -96,11 +81,11 @@ def test_margin_failure_exits_1_and_outputs_are_complete(small_run):
                 and "staging" in p.name]
 
 
-def test_passing_case_exits_0(tmp_path):
+def test_passing_case_exits_0(tmp_path, seed_cache):
     case = tmp_path / "lenient.toml"
     text = SMALL.read_text().replace("min_yield_margin = 0.5", "min_yield_margin = -0.999")
     case.write_text(text.replace("[mesh]", '[verify]\nwave_generator = "prescribed"\n\n[mesh]'))
-    _seed_cache(tmp_path)
+    seed_cache(tmp_path)
     code = main(["verify", str(case), "--out", str(tmp_path), "--quiet"])
     assert code == 0
     report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
@@ -128,9 +113,81 @@ def test_seed_case_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_refine_reports_the_change(tmp_path):
-    code = main(["verify", str(SMALL), "--refine", "--out", str(tmp_path), "--quiet"])
+    # a circular-spline tip rounding of 0.3 m = 0.09 mm, resolved by both meshes (the
+    # default 0.03 mm is not, and the finer mesh's contact iteration then diverged)
+    case = tmp_path / "rounded.toml"
+    case.write_text(SMALL.read_text().replace("tip_clearance_coef = 0.2\n", "tip_clearance_coef = 0.2\n"
+                                              "tip_rounding_coef = 0.3\n"))
+    code = main(["verify", str(case), "--refine", "--out", str(tmp_path), "--quiet"])
     report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
     ref = report["refinement"]
     assert code in (0, 1) and ref["fine_dof"] > report["model"]["dof"]
     assert ref["max_von_mises_fine_mpa"] == pytest.approx(report["max_von_mises_mpa"] * (1 + ref["max_von_mises_change_rel"]))
     assert "Discretization uncertainty" in (tmp_path / "small_m03_z100" / "report.md").read_text()
+    assert "tip_rounding_unresolved" not in {f["check"] for f in report["findings"]}
+
+
+@pytest.mark.slow
+def test_slice_against_full_face_width(tmp_path):
+    """The plane-strain slice against the full face width (end z0 axially held, open end z1
+    free) on the small case narrowed to a 0.45 mm face, bore displacement prescribed.
+
+    Under the same interference the slice is the stiffer, so its contact force per unit width
+    must exceed the full width's, by at most the ratio of the in-plane moduli of plane strain
+    and plane stress: 1 / (1 - nu^2) = 1.099 for bending, (1 - nu)^2 / (1 - 2 nu) = 1.225 for
+    confined compression (the pinch between the cam and the circular spline); 1 would mean the
+    free end were not free."""
+    base = SMALL.read_text().replace("face_width_mm = 5.0", "face_width_mm = 0.45")
+    base = base.replace("[mesh]", '[verify]\nwave_generator = "prescribed"\n\n[mesh]')
+    (tmp_path / "slice.toml").write_text(base)
+    (tmp_path / "full.toml").write_text(base.replace("[mesh]", '[mesh]\nwidth = "full"'))
+    runs = {name: run_verification(read_case(tmp_path / f"{name}.toml"), cache_dir=tmp_path / ".cache",
+                                   progress=False) for name in ("slice", "full")}
+    force = {name: sum(r.contact_force_n for r in v.angles[0].teeth) for name, v in runs.items()}
+    ratio = force["slice"] / force["full"]
+    full = runs["full"]
+    mesh, vm = full.mesh, full.angles[0].stress.nodal_von_mises
+    at_z0, at_z1 = vm[mesh.tag_nodes("end_z0")].max(), vm[mesh.tag_nodes("end_z1")].max()
+    print(f"contact force (face width) slice {force['slice']:.1f} N, full {force['full']:.1f} N, ratio {ratio:.4f}; "
+          f"max von Mises slice {runs['slice'].summary.max_nodal_mpa:.0f} MPa, full at the held end {at_z0:.0f}, "
+          f"at the free end {at_z1:.0f} MPa")
+    assert 1.005 < ratio < 1.225 * 1.02
+    assert runs["full"].mesh_report.width_mm == pytest.approx(0.45)
+    assert "full face width" in report_dict(full)["model"]["width"]
+
+
+def test_bad_wg_angles_exit_2(tmp_path, capsys):
+    code = main(["verify", str(SMALL), "--wg-angles", "0", "--out", str(tmp_path), "--quiet"])
+    assert code == 2 and "wg_angles" in capsys.readouterr().err
+    assert not (tmp_path / "small_m03_z100").exists()
+
+
+def check_angle_series(folder: Path, report: dict) -> None:
+    """What an angle series with a fatigue limit must hold (see the slow test)."""
+    assert report["model"]["extent"] == "half"
+    assert [a["wave_generator_angle_deg"] for a in report["angles"]] == pytest.approx([0.0, 1.8])
+    assert abs(report["angles"][0]["torque_on_flexspline_nmm"]["holding_nmm"]) < 1e-2     # symmetric at 0
+    assert report["max_von_mises_mpa"] == max(a["max_von_mises_mpa"] for a in report["angles"])
+    fatigue = report["fatigue"]
+    assert fatigue["samples_per_wave_generator_turn"] == 2 * 100
+    assert fatigue["passed"] == (fatigue["fatigue_margin"] >= fatigue["min_fatigue_margin"])
+    assert fatigue["stress_amplitude_mpa"] > 0
+    assert set(p.name for p in folder.glob("fe_*.vtu")) == {"fe_0.vtu", "fe_1.vtu"}
+    assert 'timestep="1.8"' in (folder / "fe.pvd").read_text()
+    assert "fatigue_margin" in meshio.read(folder / "fe_1.vtu").point_data
+    teeth = {r["tooth"] for r in report["per_tooth"]}
+    assert min(teeth) < 0 < max(teeth)                         # both sides of the wave-generator axis
+
+
+@pytest.mark.slow
+def test_angle_series_with_fatigue(tmp_path, seed_cache):
+    case = tmp_path / "fatigue.toml"
+    case.write_text(SMALL.read_text().replace("yield_strength_mpa = 835.0",
+                                              "yield_strength_mpa = 835.0\nfatigue_limit_mpa = 480.0\n"
+                                              "ultimate_strength_mpa = 980.0"))
+    seed_cache(tmp_path)
+    code = main(["verify", str(case), "--wg-angles", "2", "--out", str(tmp_path), "--quiet"])
+    folder = tmp_path / "small_m03_z100"
+    report = json.loads((folder / "report.json").read_text())
+    assert code == (0 if report["passed"] else 1)
+    check_angle_series(folder, report)
