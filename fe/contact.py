@@ -22,9 +22,10 @@ compliance C = B^T K^-1 B restricted to the candidate rows; the LCP
 
     w = (g_k - C lambda_k) + C lambda >= 0,  lambda >= 0,  w . lambda = 0
 
-is solved by an active-set method (`fe.contact_lcp`: block principal pivoting from the
-previous contact set, Lawson-Hanson NNLS otherwise); then u_{k+1} = u0 + K^-1 B_k
-lambda with the current normals (one solve). The fixed point satisfies the exact
+(C plus the diagonal compliance 1 / (k A_a) of rows on a Winkler layer, whose gap
+conditions hold for g_a + lambda_a / (k A_a)) is solved by an active-set method
+(`fe.contact_lcp`: block principal pivoting from the previous contact set, Lawson-Hanson
+NNLS otherwise); then u_{k+1} = u0 + K^-1 B_k lambda with the current normals (one solve). The fixed point satisfies the exact
 (nonlinear) conditions whatever the accuracy of C, so C is only recomputed for a row whose
 mean normal turned by more than `refresh_angle_rad` since its column was computed, or, when
 an iteration did not halve the residual (stiff, ill-conditioned contact sets such as a
@@ -291,7 +292,7 @@ def solve_contact(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
     for iteration in range(opt.max_iterations + 1):
         t = time.perf_counter()
         slot_gap, slot_normal = surfaces.evaluate(u)
-        g = surfaces.row_gaps(slot_gap)
+        g = surfaces.effective_gaps(slot_gap, lam)
         residuals = compute_residuals(surfaces, lam, slot_gap, slot_normal,
                                       slot_normal if used_normal is None else used_normal)
         timings["geometry"] += time.perf_counter() - t
@@ -340,15 +341,15 @@ def solve_contact(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
 
         t = time.perf_counter()
         rows = compliance.rows
+        layered = compliance.matrix + np.diag(surfaces.row_compliance[rows])     # + Winkler layers
         try:
-            sol = _solve_step(compliance.matrix if coupling is None
-                              else compliance.matrix + coupling.compliance(compliance.forces),
+            sol = _solve_step(layered if coupling is None else layered + coupling.compliance(compliance.forces),
                               g[rows], lam[rows], opt.tol_gap_mm)
         except FEContactError:
             if coupling is None:
                 raise
             coupling = None          # K - G not positive definite: take a plain step
-            sol = _solve_step(compliance.matrix, g[rows], lam[rows], opt.tol_gap_mm)
+            sol = _solve_step(layered, g[rows], lam[rows], opt.tol_gap_mm)
         lcp_iterations += sol.iterations
         lam = np.zeros(surfaces.n_rows)
         lam[rows] = sol.lam

@@ -13,8 +13,9 @@ S = diag(mu_I kappa_j), the Newton step of the dual method uses, by Woodbury,
 
     (I - K^-1 G)^-1 = I + Z M^-1 V^T,   Z = K^-1 V,   M = S^-1 - V^T Z,
 
-i.e. k more solves (one per loaded node and curved direction; columns are reused while
-their direction turns by less than 0.05 rad). Z is kept on the DOFs of the contact
+i.e. k more solves (one per loaded node and curved direction whose spring mu kappa exceeds
+1e-5 of the diagonal stiffness there; columns are reused while their direction turns by less
+than 0.05 rad). Z is kept on the DOFs of the contact
 surfaces only; the correction of a displacement increment costs one more solve. H is
 obtained by central differences of the obstacle normal, step `step_mm`.
 """
@@ -31,6 +32,7 @@ from .solvers import LinearSystem
 __all__ = ["CurvatureCoupling", "curvature_coupling"]
 
 _MIN_CURVATURE = 1e-6     # 1/mm (radius 1 km): flatter directions are ignored
+_NEGLIGIBLE = 1e-5        # springs mu kappa below this fraction of the local stiffness are ignored
 _REUSE_ANGLE = 0.05       # rad
 
 
@@ -91,7 +93,13 @@ def curvature_coupling(surfaces: ContactSurfaces, system: LinearSystem, u: np.nd
     if slots.size == 0:
         return None
     kappa, axes = np.linalg.eigh(_normal_gradients(surfaces, u, slots, step_mm))
-    which, mode = np.nonzero(np.abs(kappa) > _MIN_CURVATURE)
+    # the spring mu kappa of each slot and direction against the elastic stiffness there
+    # (diagonal of K along the direction): weaker springs change the Newton step by less
+    # than _NEGLIGIBLE and are left out (e.g. a gently curved cam under a few N per node)
+    diagonal = np.asarray(system.K.diagonal()).reshape(-1, 3)[surfaces.slot_node[slots]]     # (n, 3)
+    local = np.einsum("nim,ni->nm", axes**2, diagonal)                                          # (n, 3)
+    spring = np.abs(slot_force[slots][:, None] * kappa)
+    which, mode = np.nonzero((np.abs(kappa) > _MIN_CURVATURE) & (spring > _NEGLIGIBLE * local))
     if which.size == 0:
         return None
     s = slot_force[slots[which]] * kappa[which, mode]

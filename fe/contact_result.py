@@ -124,13 +124,15 @@ class ContactResult:
 
 def compute_residuals(surfaces: ContactSurfaces, lam: np.ndarray, slot_gap: np.ndarray,
                       slot_normal: np.ndarray, used_normal: np.ndarray) -> ContactResiduals:
-    """Residuals of multipliers lam (n_rows,) N against gaps/normals at the current u."""
-    g = surfaces.row_gaps(slot_gap)
+    """Residuals of multipliers lam (n_rows,) N against gaps/normals at the current u (row
+    gaps include the compression of Winkler layers; nodal penetration counts rigid pairs)."""
+    g = surfaces.effective_gaps(slot_gap, lam)
     loaded = np.abs(surfaces.weights.T @ lam) > 0.0
     active = lam > 0.0
+    rigid_gap = slot_gap[surfaces.slot_rigid]
     return ContactResiduals(
         max_penetration=float(max(0.0, -g.min())),
-        max_nodal_penetration=float(max(0.0, -slot_gap.min())),
+        max_nodal_penetration=float(max(0.0, -rigid_gap.min())) if rigid_gap.size else 0.0,
         max_active_gap=float(np.abs(g[active]).max()) if active.any() else 0.0,
         max_tensile_multiplier=float(max(0.0, -lam.min())),
         complementarity=float(np.abs(lam * g).max()),

@@ -49,13 +49,18 @@ class ContactPair:
     """Face tag(s) of the body that may touch one rigid obstacle.
 
     tags: one tag name or several; name: label of the results (default: tags joined by
-    "+"); moment_origin: point (mm) about which the contact moment is reported.
+    "+"); moment_origin: point (mm) about which the contact moment is reported;
+    foundation_modulus_mpa_per_mm: None for a rigid obstacle, else a Winkler layer k on it
+    (e.g. a bearing): the surface may overlap the obstacle by d where it carries the
+    pressure p = k d (MPa = k * mm), i.e. each row a has the compliance 1 / (k A_a) mm/N
+    (consistent with weighted rows; nodal rows lump the layer with their HRZ areas).
     """
 
     obstacle: Obstacle
     tags: tuple[str, ...] | str
     name: str = ""
     moment_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    foundation_modulus_mpa_per_mm: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.obstacle, Obstacle):
@@ -66,6 +71,9 @@ class ContactPair:
         origin = np.asarray(self.moment_origin, dtype=float).reshape(-1)
         if origin.shape != (3,) or not np.all(np.isfinite(origin)):
             raise FEInputError("ContactPair.moment_origin", self.moment_origin, "a finite 3-vector in mm")
+        k = self.foundation_modulus_mpa_per_mm
+        if k is not None and not (isinstance(k, (int, float)) and np.isfinite(k) and k > 0):
+            raise FEInputError("ContactPair.foundation_modulus_mpa_per_mm", k, "None or a finite number > 0 (MPa/mm)")
         object.__setattr__(self, "tags", tags)
         object.__setattr__(self, "name", self.name or "+".join(tags))
         object.__setattr__(self, "moment_origin", tuple(float(v) for v in origin))
@@ -185,6 +193,11 @@ class ContactSurfaces:
         self.slot_offset = np.r_[0, np.cumsum(n_slots)]
         self.row_node = np.concatenate([s.row_nodes for s in self.surfaces])
         self.row_area = np.concatenate([s.area for s in self.surfaces])
+        self.row_compliance = np.concatenate([
+            np.zeros(s.area.size) if s.pair.foundation_modulus_mpa_per_mm is None
+            else 1.0 / (s.pair.foundation_modulus_mpa_per_mm * s.area) for s in self.surfaces])
+        self.slot_rigid = np.concatenate([np.full(s.nodes.size, s.pair.foundation_modulus_mpa_per_mm is None)
+                                          for s in self.surfaces])
         self.slot_node = np.concatenate([s.nodes for s in self.surfaces])
         self.weights = sp.block_diag([s.weights for s in self.surfaces], format="csr")
         self.weights.sort_indices()
@@ -214,6 +227,11 @@ class ContactSurfaces:
             gaps.append(np.asarray(d, dtype=float))
             normals.append(np.asarray(n, dtype=float))
         return np.concatenate(gaps), np.concatenate(normals)
+
+    def effective_gaps(self, slot_gap: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """Row gaps plus the compression of a Winkler layer, g_a + lambda_a / (k A_a) (mm):
+        the quantity the contact conditions hold for (the plain gap on rigid pairs)."""
+        return self.row_gaps(slot_gap) + self.row_compliance * lam
 
     def row_gaps(self, slot_gap: np.ndarray) -> np.ndarray:
         """Row gaps g_a = sum_I W_aI d_I (n_rows,) in mm."""

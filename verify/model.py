@@ -15,7 +15,8 @@ side) axially held and leaves the open end z1 free. Extents and their boundary c
   kinematic position of the rigid model, and the torque it needs is reported.
 Loading, as the case's [verify] wave_generator says:
 - "cam": the deformed bore contour of the rigid kinematics (gear.contours.deformed_bore) is a
-  rigid cam in frictionless contact with the bore;
+  rigid cam in frictionless contact with the bore, or, with [verify]
+  bearing_modulus_mpa_per_mm, a cam carrying a compliant bearing modelled as a Winkler layer;
 - "prescribed": the bore nodes get the displacement of the rigid kinematics.
 The circular spline is a rigid prismatic obstacle of its exact internal outline (polyline
 with exact refinement of the foot points); every tooth surface of the model may touch it.
@@ -147,7 +148,8 @@ def build_model(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings,
     constraints = build_constraints(pair, mesh, settings, extent, wg_angle_rad, plane_strain)
     wave_generator = None
     if settings.wave_generator == "cam":
-        wave_generator = ContactPair(wave_generator_obstacle(pair, wg_angle_rad), "bore", name="wave_generator")
+        wave_generator = ContactPair(wave_generator_obstacle(pair, wg_angle_rad), "bore", name="wave_generator",
+                                     foundation_modulus_mpa_per_mm=settings.bearing_modulus_mpa_per_mm)
     cs = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
                      tuple(t for t in TOOTH_TAGS if t in mesh.face_tags), name="circular_spline")
     return FEModel(mesh, material, constraints, wave_generator, cs, extent, float(wg_angle_rad))

@@ -126,7 +126,8 @@ def render_von_mises(path: Path, verification, teeth_shown: int = 3) -> None:
     ax.set_ylabel("y [mm]")
     s = state.summary
     ax.set_title(f"von Mises on the deformed flexspline, wave generator at {np.degrees(state.wg_angle_rad):.2f} deg "
-                 f"(true scale)\nmax {s.max_nodal_mpa:.0f} MPa ({s.location}, tooth {s.tooth}); grey: circular spline",
+                 f"(true scale, end face z0)\nmodel maximum {s.max_nodal_mpa:.0f} MPa ({s.location}, tooth {s.tooth}); "
+                 f"grey: circular spline",
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 import fe
-from fe.contact import ContactOptions, ContactResult, solve_contact
+from fe.contact import ContactOptions, ContactResult, FEContactError, solve_contact
 from gear.case import CaseFile
 from gear.errors import InputError
 from gear.checks import Finding, design_findings, require_feasible
@@ -175,17 +175,19 @@ def run_verification(case: CaseFile, mesh_options: MeshOptions | dict | None = N
         _say(progress, f"stage 1: wave generator alone {label}")
         alone = _wave_generator_alone(model, system, load, options, alone)
         u_alone = alone.u if alone is not None else system.solve(load)
-        summary_alone = summarize_stress(mesh, fe.compute_stress(mesh, model.material, u_alone), limit, pair)
+        summary_alone = summarize_stress(mesh, fe.compute_stress(mesh, model.material, u_alone), limit, pair,
+                                         psi, model.extent)
         timings["wave_generator_solve_s"] += time.perf_counter() - t
         t = time.perf_counter()
         _say(progress, f"stage 2: wave generator and circular spline {label}")
-        contact = solve_contact(mesh, system, load, model.pairs(True), squeeze, initial=alone)
+        contact = _squeeze(mesh, system, load, model, squeeze, alone, findings, psi)
         timings["contact_s"] += time.perf_counter() - t
         t = time.perf_counter()
         stress = fe.compute_stress(mesh, model.material, contact.u)
         timings["stress_s"] += time.perf_counter() - t
         teeth = compare_teeth(pair, mesh, contact.surfaces["circular_spline"], width_scale, psi, model.extent)
-        states.append(AngleState(float(psi), contact, stress, summarize_stress(mesh, stress, limit, pair),
+        states.append(AngleState(float(psi), contact, stress, summarize_stress(mesh, stress, limit, pair, psi,
+                                                                               model.extent),
                                  summary_alone, teeth, _torques(contact, model.extent, width_scale)))
 
     fatigue = None
@@ -222,6 +224,18 @@ def _factorize(model: FEModel, stiffness, settings: VerifySettings, timings: dic
     timings["factorization_s"] = timings.get("factorization_s", 0.0) + time.perf_counter() - t
     _say(progress, f"factorized with {system.solver} in {time.perf_counter() - t:.1f} s")
     return system
+
+
+def _squeeze(mesh: fe.TetMesh, system: fe.LinearSystem, load: np.ndarray, model: FEModel,
+             options: ContactOptions, alone: ContactResult | None, findings: list[Finding],
+             wg_angle_rad: float) -> ContactResult:
+    """Stage 2; a failure names the angle and, when the report warns of it, the likely cause."""
+    try:
+        return solve_contact(mesh, system, load, model.pairs(True), options, initial=alone)
+    except FEContactError as err:
+        hint = next((f.message for f in findings if f.check == "tip_rounding_unresolved"), None)
+        where = f"at wave-generator angle {np.degrees(wg_angle_rad):.3f} deg"
+        raise FEContactError(f"{err} {where}" + (f"; likely cause: {hint}" if hint else "")) from err
 
 
 def _torques(contact: ContactResult, extent: str, width_scale: float) -> dict[str, float]:
@@ -308,6 +322,7 @@ def report_dict(v: Verification) -> dict[str, Any]:
             "face_width_mm": v.case.design.face_width_mm,
             "contact_force_scale_to_face_width": v.width_scale,
             "wave_generator_loading": v.settings.wave_generator,
+            "bearing_modulus_mpa_per_mm": v.settings.bearing_modulus_mpa_per_mm,
             "elements": v.mesh.n_cells, "nodes": v.mesh.n_nodes, "dof": v.mesh.n_dofs,
             "solver": v.solver,
         },

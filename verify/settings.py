@@ -16,7 +16,10 @@ raise InputError naming the key. Units: MPa for stresses, mm for lengths.
             face corner; robust, but a sharp tip-corner node may sit a few micrometres inside
             the circular spline on a coarse mesh, which the report shows as the nodal FE gap)
             or "nodal" (no surface node penetrates; about 1.3x the time, and it diverged on
-            the seed case's squeeze in a trial)
+            the seed case's squeeze in a trial),
+            bearing_modulus_mpa_per_mm (optional, cam only: the wave-generator bearing as a
+            Winkler layer on the cam, radial pressure = modulus x compression; MPa per mm;
+            none = a rigid cam)
 """
 from __future__ import annotations
 
@@ -42,8 +45,9 @@ VERIFY_KEYS = {
     "contact_tolerance_mm": Key(float, 1e-7, low=0.0, low_open=True, high=1e-3),
     "obstacle_spacing_mm": Key(float, 0.005, low=0.0, low_open=True, high=0.1),
     "contact_constraint": Key(str, "weighted", choices=("weighted", "nodal")),
+    "bearing_modulus_mpa_per_mm": Key(float, low=0.0, low_open=True, high=1e7),
 }
-OPTIONAL = frozenset({"fatigue_limit_mpa", "ultimate_strength_mpa"})
+OPTIONAL = frozenset({"fatigue_limit_mpa", "ultimate_strength_mpa", "bearing_modulus_mpa_per_mm"})
 
 
 def _table(case: CaseFile, section: str, schema: dict[str, Key]) -> dict:
@@ -69,6 +73,7 @@ class VerifySettings:
     contact_tolerance_mm: float
     obstacle_spacing_mm: float
     contact_constraint: str
+    bearing_modulus_mpa_per_mm: float | None = None
 
 
 def read_settings(case: CaseFile) -> VerifySettings:
@@ -80,4 +85,7 @@ def read_settings(case: CaseFile) -> VerifySettings:
     if material.ultimate_strength_mpa is not None and material.ultimate_strength_mpa < material.yield_strength_mpa:
         raise InputError("material.ultimate_strength_mpa", material.ultimate_strength_mpa,
                          f"must be >= yield_strength_mpa ({material.yield_strength_mpa})")
+    if ver.get("bearing_modulus_mpa_per_mm") is not None and ver["wave_generator"] != "cam":
+        raise InputError("verify.bearing_modulus_mpa_per_mm", ver["bearing_modulus_mpa_per_mm"],
+                         'only with wave_generator = "cam" (the bearing sits between the cam and the bore)')
     return VerifySettings(material, checks["min_yield_margin"], checks["min_fatigue_margin"], **ver)

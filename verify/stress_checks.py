@@ -15,6 +15,8 @@ import numpy as np
 import fe
 from gear.gap import MeshingPair
 
+from .teeth import tooth_labels
+
 LOCATION_ORDER = (("root_fillet", "root fillet"), ("flank_left", "left flank"),
                   ("flank_right", "right flank"), ("tip", "tooth tip"), ("bore", "bore"))
 
@@ -40,13 +42,17 @@ def _location(mesh: fe.TetMesh, node: int, r_root_mm: float) -> str:
 
 
 def summarize_stress(mesh: fe.TetMesh, stress: fe.StressResult, yield_mpa: float,
-                     pair: MeshingPair) -> StressSummary:
-    """Maxima, their location and the margins against `yield_mpa`."""
+                     pair: MeshingPair, wg_angle_rad: float = 0.0, extent: str = "quarter") -> StressSummary:
+    """Maxima, their location and the margins against `yield_mpa`; the tooth is labelled as
+    in the per-tooth comparison (verify.teeth) at wave-generator angle `wg_angle_rad`."""
     vm = stress.nodal_von_mises
     node = int(np.argmax(vm))
     element = int(np.argmax(stress.element_max_von_mises))
     owner = np.flatnonzero((mesh.cells == node).any(axis=1))
-    tooth = int(mesh.cell_data["tooth"][owner[0]]) if owner.size else None
+    tooth = None
+    if owner.size:
+        k = np.array([int(mesh.cell_data["tooth"][owner[0]])])
+        tooth = int(tooth_labels(k, pair.design.teeth_flexspline, wg_angle_rad, extent)[0][0])
     x, y = mesh.points[node, :2]
     location = _location(mesh, node, pair.flexspline.r_root_mm)
     return StressSummary(

@@ -53,7 +53,7 @@ def node_tooth_index(mesh: fe.TetMesh) -> np.ndarray:
     return teeth
 
 
-def _labels(indices: np.ndarray, teeth: int, wg_angle_rad: float, extent: str
+def tooth_labels(indices: np.ndarray, teeth: int, wg_angle_rad: float, extent: str
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Row label, angle phi from the major axis (rad, wrapped to (-pi/2, pi/2]) and the
     rotation (rad) that carries each model tooth into its row's frame.
@@ -88,7 +88,7 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, w
     teeth = node_tooth_index(mesh)
     row_tooth = teeth[surface.row_nodes]
     indices = np.unique(teeth[teeth >= 0])
-    labels, phis, turns = _labels(indices, teeth_f, wg_angle_rad, extent)
+    labels, phis, turns = tooth_labels(indices, teeth_f, wg_angle_rad, extent)
     cuts = (0.0, 0.5 * np.pi) if extent == "quarter" else ()
     rows = []
     for label in np.unique(labels):

@@ -81,3 +81,25 @@ def test_progress_and_timings(capsys):
     assert "[fe.contact] compliance:" in err and "[fe.contact] timings:" in err
     assert {"initial_solve", "compliance", "lcp", "update_solves", "total"} <= set(result.timings)
     assert result.n_compliance_solves == result.n_candidates > 0
+
+
+def test_block_on_a_winkler_layer():
+    """The same block on a Winkler layer of modulus k: block and layer act in series, so the
+    pressure is APPROACH / (HEIGHT / E + 1 / k), uniform, and the bottom sinks p / k into the
+    plane (the enforced gap g + lambda / (k A) is zero). Weighted rows only: nodal rows lump
+    the layer with HRZ areas, which on 6-node faces is not consistent with a uniform stress."""
+    k = 5.0e4                                          # MPa/mm: the layer is 4x softer than the block
+    mesh = fe.primitives.box((1.0, 0.8, HEIGHT), (4, 3, 3), order=2, distort=0.2)
+    K = fe.assemble_stiffness(mesh, fe.Material(E, NU))
+    cons = fe.Constraints(mesh).symmetry("xmin").symmetry("ymin").fix("zmax", [2], -APPROACH)
+    system = fe.LinearSystem(K, cons, progress=False)
+    pair = ContactPair(Plane((0, 0, 0), (0, 0, 1)), "zmin", foundation_modulus_mpa_per_mm=k)
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs), pair)
+    surface = result.surfaces["zmin"]
+    expected = APPROACH / (HEIGHT / E + 1.0 / k)
+    bottom = mesh.tag_nodes("zmin")
+    assert np.max(np.abs(surface.row_pressure / expected - 1.0)) < 1e-9
+    assert np.max(np.abs(surface.gap[bottom] + expected / k)) < 1e-9 * APPROACH
+    assert result.residuals.max_penetration < 1e-12 and result.residuals.max_nodal_penetration == 0.0
+    with pytest.raises(fe.FEInputError, match="foundation_modulus"):
+        ContactPair(Plane((0, 0, 0), (0, 0, 1)), "zmin", foundation_modulus_mpa_per_mm=-1.0)

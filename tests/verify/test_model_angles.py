@@ -104,3 +104,18 @@ def test_cyclic_half_ring_matches_the_quarter_at_angle_zero(tmp_path, seed_cache
     assert vm_half == pytest.approx(vm_quarter, rel=1e-4)
     assert abs(torque) < 1e-6 and abs(torque_turned) < 1e-3
     assert vm_turned == pytest.approx(vm_quarter, rel=0.05)
+
+
+def test_tooth_labels_on_both_sides_of_the_axis():
+    """On the half ring, teeth beyond a quarter turn from the wave-generator axis are the
+    cyclic images of the teeth on its other side; the quarter ring keeps its indices."""
+    from verify.teeth import tooth_labels
+
+    k = np.array([0, 1, 42, 43, 84, 85])
+    labels, phi, turn = tooth_labels(k, 170, 0.0, "half")
+    assert labels.tolist() == [0, 1, 42, -42, -1, 0]
+    assert np.degrees(phi[[4, 5]]) == pytest.approx([-360 / 170, 0.0], abs=1e-9)
+    assert turn.tolist() == [0, 0, 0, -np.pi, -np.pi, -np.pi]
+    shifted, phi_shifted, _ = tooth_labels(k, 170, 2 * np.pi / 170, "half")     # one pitch on: tooth 1 at the axis
+    assert phi_shifted[1] == pytest.approx(0.0) and shifted[0] == 0 and phi_shifted[0] < 0
+    assert tooth_labels(k[:3], 170, 0.0, "quarter")[0].tolist() == [0, 1, 42]

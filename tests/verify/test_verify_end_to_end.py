@@ -191,3 +191,25 @@ def test_angle_series_with_fatigue(tmp_path, seed_cache):
     report = json.loads((folder / "report.json").read_text())
     assert code == (0 if report["passed"] else 1)
     check_angle_series(folder, report)
+
+
+def test_failed_squeeze_names_the_angle_and_the_likely_cause(tmp_path, seed_cache, monkeypatch, capsys):
+    """A diverging stage 2 exits 2 with one line that names the angle and, since the small case's
+    0.03 mm tip rounding is below its 0.09 mm tooth mesh, the unresolved tip contact."""
+    import verify.run
+    from fe.contact import FEContactError
+
+    real = verify.run.solve_contact
+
+    def diverge_with_the_circular_spline(mesh, system, load, pairs, options=None, initial=None):
+        if len(pairs) == 2:
+            raise FEContactError("contact diverging after 4 iterations", {"max_penetration": 30.1})
+        return real(mesh, system, load, pairs, options, initial)
+
+    monkeypatch.setattr(verify.run, "solve_contact", diverge_with_the_circular_spline)
+    seed_cache(tmp_path)
+    code = main(["verify", str(SMALL), "--out", str(tmp_path), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "at wave-generator angle 0.000 deg" in err[0] and "tip rounding radius 0.0300 mm" in err[0]
+    assert not (tmp_path / "small_m03_z100").exists()

@@ -35,6 +35,9 @@ def test_seed_settings():
     ({"material": {"ultimate_strength_mpa": 500.0}}, "material.ultimate_strength_mpa"),
     ({"verify": {"wave_generator": "magic"}}, "verify.wave_generator"),
     ({"checks": {"min_margin": 0.1}}, "checks.min_margin"),
+    ({"verify": {"bearing_modulus_mpa_per_mm": -5.0}}, "verify.bearing_modulus_mpa_per_mm"),
+    ({"verify": {"wave_generator": "prescribed", "bearing_modulus_mpa_per_mm": 1000.0}},
+     "verify.bearing_modulus_mpa_per_mm"),
 ])
 def test_bad_settings_name_the_key(sections, field):
     with pytest.raises(InputError) as info:
@@ -48,3 +51,23 @@ def test_strain_from_stress_inverts_hooke():
     eps = 0.5 * (eps + eps.transpose(0, 2, 1))
     sigma = fe.Material(206000.0, 0.3).stress(eps)
     assert np.allclose(strain_from_stress(sigma, 206000.0, 0.3), eps, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("path", sorted((SEED.parent).glob("*.toml")), ids=lambda p: p.stem)
+def test_every_shipped_case_is_valid(path):
+    from gear.case import read_case
+    from mesh import plan_mesh
+
+    case = read_case(path)
+    settings = read_settings(case)
+    plan_mesh(path)                                  # geometry and [mesh] options resolve
+    assert settings.material.yield_strength_mpa > 0 and case.name == path.stem
+
+
+def test_bearing_variant_of_the_seed():
+    from gear.case import read_case
+
+    case = read_case(SEED.parent / "seed_m03_z170_bearing.toml")
+    s = read_settings(case)
+    assert s.bearing_modulus_mpa_per_mm == 1000.0 and s.material.fatigue_limit_mpa == 480.0
+    assert case.design.circular_spline.tip_rounding_coef == 0.3
