@@ -117,10 +117,10 @@ def goodman_margin(amplitude_mpa: np.ndarray, mean_mpa: np.ndarray, fatigue_limi
         return 1.0 / utilisation - 1.0
 
 
-def fatigue_check(mesh: fe.TetMesh, nodal_stress: list[np.ndarray], wg_angles_rad: np.ndarray, teeth: int,
-                  extent: str, material: MaterialData) -> FatigueResult:
+def fatigue_check(mesh: fe.TetMesh, nodal_stress: list[np.ndarray], teeth: int, extent: str,
+                  material: MaterialData) -> FatigueResult:
     """Goodman margin over one wave-generator turn (module docstring) from the nodal stress
-    tensors (n_nodes, 3, 3) MPa at each solved angle of one pitch."""
+    tensors (n_nodes, 3, 3) MPa at each solved angle, the angles spread over one pitch."""
     ref, images, flips = tooth_shift_images(mesh, teeth, extent)
     theta = np.arctan2(mesh.points[:, 1], mesh.points[:, 0])
     sign = np.ones(6)

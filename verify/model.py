@@ -41,7 +41,6 @@ from .settings import VerifySettings
 TOOTH_TAGS = ("tip", "flank_left", "flank_right", "root_fillet")
 CUT_TAGS = ("cut_theta0", "cut_theta1")
 END_TAGS = ("end_z0", "end_z1")
-EXTENTS = ("quarter", "half")
 ROTATION_NODES = 48
 """Bore nodes (spread in angle) that carry the zero-mean-rotation constraint of a half ring."""
 

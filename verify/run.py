@@ -193,7 +193,7 @@ def run_verification(case: CaseFile, mesh_options: MeshOptions | dict | None = N
     fatigue = None
     if settings.material.fatigue_limit_mpa is not None:
         t = time.perf_counter()
-        fatigue = fatigue_check(mesh, [s.stress.nodal for s in states], angles, case.design.teeth_flexspline,
+        fatigue = fatigue_check(mesh, [s.stress.nodal for s in states], case.design.teeth_flexspline,
                                 model.extent, settings.material)
         timings["fatigue_s"] = time.perf_counter() - t
     timings["total_s"] = time.perf_counter() - t_all

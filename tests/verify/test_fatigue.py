@@ -66,7 +66,7 @@ def test_history_of_a_travelling_wave(extent):
     fields = [_cartesian(np.zeros(theta.size), a * np.cos(2 * (theta - p)) + b, c * np.sin(2 * (theta - p)), theta)
               for p in angles]
     material = MaterialData(206000.0, 0.3, 835.0, fatigue_limit_mpa=400.0, ultimate_strength_mpa=1000.0)
-    result = fatigue_check(mesh, fields, angles, TEETH, extent, material)
+    result = fatigue_check(mesh, fields, TEETH, extent, material)
     # brute force without symmetry: node at theta sees x = theta - psi_i - j p, j over a whole turn
     x = (theta[result.nodes, None, None] - angles[None, :, None]
          - 2 * np.pi / TEETH * np.arange(TEETH)[None, None, :]).reshape(result.nodes.size, -1)

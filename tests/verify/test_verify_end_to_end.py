@@ -139,6 +139,9 @@ def test_slice_against_full_face_width(tmp_path):
     free end were not free."""
     base = SMALL.read_text().replace("face_width_mm = 5.0", "face_width_mm = 0.45")
     base = base.replace("[mesh]", '[verify]\nwave_generator = "prescribed"\n\n[mesh]')
+    # a tip rounding the 0.09 mm mesh resolves (with the default 0.03 mm the ratio moved between
+    # 1.199 and 1.232 over pytetwild meshes)
+    base = base.replace("tip_clearance_coef = 0.2\n", "tip_clearance_coef = 0.2\ntip_rounding_coef = 0.3\n")
     (tmp_path / "slice.toml").write_text(base)
     (tmp_path / "full.toml").write_text(base.replace("[mesh]", '[mesh]\nwidth = "full"'))
     runs = {name: run_verification(read_case(tmp_path / f"{name}.toml"), cache_dir=tmp_path / ".cache",
