@@ -25,8 +25,8 @@ compliance C = B^T K^-1 B restricted to the candidate rows; the LCP
 (C plus the diagonal compliance 1 / (k A_a) of rows on a Winkler layer, whose gap
 conditions hold for g_a + lambda_a / (k A_a)) is solved by an active-set method
 (`fe.contact_lcp`: block principal pivoting from the previous contact set, Lawson-Hanson
-NNLS otherwise); then u_{k+1} = u0 + K^-1 B_k lambda with the current normals (one solve). The fixed point satisfies the exact
-(nonlinear) conditions whatever the accuracy of C, so C is only recomputed for a row whose
+NNLS otherwise); then u_{k+1} = u0 + K^-1 B_k lambda with the current normals (one solve).
+The fixed point satisfies the exact (nonlinear) conditions whatever the accuracy of C, so C is only recomputed for a row whose
 mean normal turned by more than `refresh_angle_rad` since its column was computed, or, when
 an iteration did not halve the residual (stiff, ill-conditioned contact sets such as a
 body squeezed between two obstacles, where small errors in C are amplified by large

@@ -107,21 +107,19 @@ def curvature_coupling(surfaces: ContactSurfaces, system: LinearSystem, u: np.nd
     key = 3 * slots[which] + mode
     k = which.size
     dofs = np.unique(3 * surfaces.slot_node[:, None] + np.arange(3))
-    todo = np.ones(k, dtype=bool)
-    z = None
+    same = np.zeros(k, dtype=bool)
     if previous is not None and previous.key.size:
         match = np.searchsorted(previous.key, key).clip(0, previous.key.size - 1)
         same = previous.key[match] == key
         same &= np.abs(np.einsum("ij,ij->i", previous.tangents[match], tangents)) > np.cos(_REUSE_ANGLE)
         tangents[same] = previous.tangents[match[same]]
-        todo = ~same
-        if same.all() and k == previous.key.size:           # the same columns: no copy
-            z = previous.z
-        else:
-            z = np.empty((dofs.size, k))
-            z[:, same] = previous.z[:, match[same]]
-    if z is None:
+    todo = ~same
+    if same.all() and k == previous.key.size:                # the same columns: no copy
+        z = previous.z
+    else:
         z = np.empty((dofs.size, k))
+        if same.any():
+            z[:, same] = previous.z[:, match[same]]
     node_dofs = 3 * surfaces.slot_node[slots[which]][:, None] + np.arange(3)
     v = sp.csc_matrix((tangents.ravel(), (node_dofs.ravel(), np.repeat(np.arange(k), 3))),
                       shape=(surfaces.mesh.n_dofs, k))

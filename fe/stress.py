@@ -46,6 +46,14 @@ def to_voigt(t: np.ndarray) -> np.ndarray:
     return np.stack([t[..., i, j] for i, j in _VOIGT], axis=-1)
 
 
+def from_voigt(v: np.ndarray) -> np.ndarray:
+    """(..., 6) in the order xx, yy, zz, yz, xz, xy -> symmetric (..., 3, 3)."""
+    t = np.zeros(v.shape[:-1] + (3, 3))
+    for k, (i, j) in enumerate(_VOIGT):
+        t[..., i, j] = t[..., j, i] = v[..., k]
+    return t
+
+
 def _check_u(mesh: TetMesh, u: np.ndarray) -> np.ndarray:
     u = np.asarray(u, dtype=float)
     if u.shape not in ((mesh.n_dofs,), (mesh.n_nodes, 3)):
@@ -173,9 +181,5 @@ def compute_stress(mesh: TetMesh, material: Material, u: np.ndarray,
     sig_nodes = material.stress(strain_at(mesh, u, nodes_ref)[0])
     vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
     p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
-    nodal6 = l2_projection(mesh, xi, to_voigt(sig), wdet, degree)
-    nodal = np.zeros((mesh.n_nodes, 3, 3))
-    for k, (i, j) in enumerate(_VOIGT):
-        nodal[:, i, j] = nodal6[:, k]
-        nodal[:, j, i] = nodal6[:, k]
+    nodal = from_voigt(l2_projection(mesh, xi, to_voigt(sig), wdet, degree))
     return StressResult(xq, sig, mean, sig_nodes, vm_max, p_max, nodal)

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 import fe
-from fe.stress import von_mises
+from fe.stress import from_voigt, to_voigt, von_mises
 
 from .settings import MaterialData
 
@@ -63,18 +63,12 @@ class FatigueResult:
 
 
 def cylindrical_voigt(sigma: np.ndarray, theta_rad: np.ndarray) -> np.ndarray:
-    """Cylindrical components (n, 6) in the order rr, tt, zz, tz, rz, rt of Cartesian stress
-    tensors (n, 3, 3) at angles theta (n,)."""
+    """Cylindrical components (n, 6) in the order rr, tt, zz, tz, rz, rt (fe.stress's Voigt
+    order) of Cartesian stress tensors (n, 3, 3) at angles theta (n,)."""
     c, s = np.cos(theta_rad), np.sin(theta_rad)
     q = np.zeros((theta_rad.size, 3, 3))
     q[:, 0, 0], q[:, 0, 1], q[:, 1, 0], q[:, 1, 1], q[:, 2, 2] = c, s, -s, c, 1.0
-    t = q @ sigma @ np.transpose(q, (0, 2, 1))
-    return np.stack([t[:, 0, 0], t[:, 1, 1], t[:, 2, 2], t[:, 1, 2], t[:, 0, 2], t[:, 0, 1]], axis=1)
-
-
-def _tensor(voigt: np.ndarray) -> np.ndarray:
-    rr, tt, zz, tz, rz, rt = np.moveaxis(voigt, -1, 0)
-    return np.stack([np.stack([rr, rt, rz], -1), np.stack([rt, tt, tz], -1), np.stack([rz, tz, zz], -1)], -2)
+    return to_voigt(q @ sigma @ np.transpose(q, (0, 2, 1)))
 
 
 def fold_into_extent(points: np.ndarray, extent: str) -> tuple[np.ndarray, np.ndarray]:
@@ -131,8 +125,8 @@ def fatigue_check(mesh: fe.TetMesh, nodal_stress: list[np.ndarray], teeth: int, 
         samples.append(np.where(flips[..., None], cyl * sign, cyl))
     history = np.concatenate(samples, axis=1)                         # (n_ref, Z_f N, 6)
     hi, lo = history.max(axis=1), history.min(axis=1)
-    amplitude = von_mises(_tensor(0.5 * (hi - lo)))
-    mean_tensor = _tensor(0.5 * (hi + lo))
+    amplitude = von_mises(from_voigt(0.5 * (hi - lo)))
+    mean_tensor = from_voigt(0.5 * (hi + lo))
     mean = von_mises(mean_tensor) * np.sign(np.trace(mean_tensor, axis1=1, axis2=2))
     if material.ultimate_strength_mpa is not None:
         strength, kind = material.ultimate_strength_mpa, "ultimate strength (Goodman)"

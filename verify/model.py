@@ -33,7 +33,7 @@ from fe.contact_surface import ContactPair
 from fe.obstacles import Obstacle, PrismaticCurve, Transformed
 from gear.contours import bore_displacement, circular_spline_foot, circular_spline_pattern, deformed_bore
 from gear.errors import InputError
-from gear.gap import MeshingPair
+from gear.gap import MeshingPair, rotation
 from gear.kinematics import circular_spline_rotation_rad
 
 from .settings import VerifySettings
@@ -85,8 +85,7 @@ def _rotated(obstacle: Obstacle, angle_rad: float) -> Obstacle:
 
 
 def _rotate_xy(xy: np.ndarray, angle_rad: float) -> np.ndarray:
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return xy @ np.array([[c, s], [-s, c]])
+    return xy @ rotation(angle_rad).T
 
 
 def circular_spline_obstacle(pair: MeshingPair, spacing_mm: float, wg_angle_rad: float = 0.0) -> Obstacle:

@@ -17,7 +17,7 @@ import numpy as np
 
 import fe
 from fe.contact_result import SurfaceResult
-from gear.gap import MeshingPair
+from gear.gap import MeshingPair, rotation
 
 from .model import TOOTH_TAGS
 
@@ -90,16 +90,17 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, w
     indices = np.unique(teeth[teeth >= 0])
     labels, phis, turns = tooth_labels(indices, teeth_f, wg_angle_rad, extent)
     cuts = (0.0, 0.5 * np.pi) if extent == "quarter" else ()
+    unique_labels, first = np.unique(labels, return_index=True)
+    row_phis = phis[first]
+    engaged = np.abs(row_phis) <= pair.exit_angle_rad()
+    clearance = pair.corner_clearance_mm(row_phis).min(axis=1)        # one batch for all rows
     rows = []
-    for label in np.unique(labels):
+    for label, phi, in_window, h in zip(unique_labels, row_phis, engaged, clearance):
         members = np.flatnonzero(labels == label)
-        phi = float(phis[members[0]])
         force = np.zeros(3)
         for m in members:
-            nodes = teeth == indices[m]
-            part = surface.nodal_forces[nodes].sum(axis=0)
-            c, s = np.cos(turns[m]), np.sin(turns[m])
-            part = np.array([c * part[0] - s * part[1], s * part[0] + c * part[1], part[2]])
+            part = surface.nodal_forces[teeth == indices[m]].sum(axis=0)
+            part[:2] = rotation(turns[m]) @ part[:2]
             force += _mirror_completion(part, 2.0 * np.pi * indices[m] / teeth_f, cuts)
         nodes = np.isin(teeth, indices[members])
         gaps = surface.gap[nodes]
@@ -107,8 +108,7 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, w
         own = np.isin(row_tooth, indices[members])
         row_gap = float(surface.row_gap[own].min()) if own.any() else float("nan")
         contact = bool(np.any(surface.multipliers[own] > 0.0))
-        engaged = abs(phi) <= pair.exit_angle_rad()
-        rigid = float(pair.corner_clearance_mm(np.array([phi])).min()) if engaged else None
+        rigid = float(h) if in_window else None
         accommodation = None if rigid is None or rigid >= 0.0 else fe_gap - rigid
         rows.append(ToothRow(int(label), float(np.degrees(phi)), rigid, fe_gap, row_gap,
                              float(np.linalg.norm(force)) * width_scale, contact, accommodation))
