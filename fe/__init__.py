@@ -6,7 +6,7 @@ Public API::
     Constraints, ConstraintSet, LinearSystem,
     pressure_load, traction_load, body_force_load,
     surface_mass_matrix, face_normals_at_quadrature, tag_area, nodal_normals,
-    compute_stress, StressResult, von_mises, principal_stresses, max_shear, strain_energy,
+    compute_stress, StressRecovery, StressResult, von_mises, principal_stresses, max_shear, strain_energy,
     write_vtu, write_pvd, primitives, FEError, FEInputError, FEMemoryError, FESolverError
 
 Conventions: node-major DOFs (dof = 3 node + component); VTK node order for 10-node
@@ -21,7 +21,7 @@ from .loads import body_force_load, pressure_load, traction_load
 from .mesh import TetMesh, boundary_faces, merge_meshes
 from .io import write_pvd, write_vtu
 from .solvers import LinearSystem, available_solvers, rigid_body_modes
-from .stress import StressResult, compute_stress, max_shear, principal_stresses, strain_energy, von_mises
+from .stress import StressRecovery, StressResult, compute_stress, max_shear, principal_stresses, strain_energy, von_mises
 from .surface import face_normals_at_quadrature, nodal_normals, surface_mass_matrix, tag_area
 
 from . import contact  # noqa: E402  (contact solver, built on the API above)
@@ -31,7 +31,7 @@ __all__ = [
     "assemble_mass", "Constraints", "ConstraintSet", "LinearSystem", "available_solvers",
     "rigid_body_modes", "pressure_load", "traction_load", "body_force_load",
     "surface_mass_matrix", "face_normals_at_quadrature", "tag_area", "nodal_normals",
-    "compute_stress", "StressResult", "von_mises", "principal_stresses", "max_shear",
+    "compute_stress", "StressRecovery", "StressResult", "von_mises", "principal_stresses", "max_shear",
     "strain_energy", "write_vtu", "write_pvd", "primitives", "elements", "quadrature",
     "contact",
     "FEError", "FEInputError", "FEMemoryError", "FESolverError",

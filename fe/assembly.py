@@ -245,7 +245,13 @@ def assemble_mass(mesh: TetMesh, quadrature_order: int | None = None) -> sp.csr_
     """Scalar consistent mass matrix M_ab = int N_a N_b dV (n_nodes, n_nodes), mm^3."""
     degree = 2 * mesh.order if quadrature_order is None else quadrature_order
     xi, w = tet_rule(degree)
-    n, _ = tet_shape(xi, mesh.order)
     _, det = element_gradients(mesh, xi)
-    blocks = ((det * w) @ (n[:, :, None] * n[:, None, :]).reshape(len(w), -1)).reshape(-1, n.shape[1], n.shape[1])
+    return mass_from_weights(mesh, xi, det * w)
+
+
+def mass_from_weights(mesh: TetMesh, xi: np.ndarray, weights: np.ndarray) -> sp.csr_matrix:
+    """Scalar mass matrix M_ab = sum_q weights[e, q] N_a(xi_q) N_b(xi_q) (n_nodes, n_nodes), mm^3,
+    for reference points xi (q, 3) with weights (m, q) = w_q det J (mm^3)."""
+    n, _ = tet_shape(xi, mesh.order)
+    blocks = (weights @ (n[:, :, None] * n[:, None, :]).reshape(len(xi), -1)).reshape(-1, n.shape[1], n.shape[1])
     return scatter_blocks(mesh.cells, blocks[None, None], mesh.n_nodes)

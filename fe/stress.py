@@ -14,8 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
-from .assembly import Material, assemble_mass, element_gradients
+from .assembly import Material, element_gradients, mass_from_weights
 from .elements import TET_NODES, tet_shape
 from .errors import FEInputError, FESolverError
 from .mesh import TetMesh
@@ -123,19 +124,19 @@ class StressResult:
 
 
 def l2_projection(mesh: TetMesh, xq: np.ndarray, values: np.ndarray, weights: np.ndarray,
-                  degree: int, rtol: float = 1e-12) -> np.ndarray:
+                  rtol: float = 1e-12, mass: sp.spmatrix | None = None) -> np.ndarray:
     """Continuous nodal field (n, c) minimising the L2 distance to values (m, q, c).
 
-    ``xq`` are the reference quadrature points (q, 3) of the rule of ``degree`` and
-    ``weights`` (m, q) = w det J; the mass matrix uses the same rule.
+    ``xq`` are the reference quadrature points (q, 3) and ``weights`` (m, q) = w det J their
+    weights; the consistent mass matrix M_ab = sum_q weights N_a N_b (mm^3) uses the same
+    rule (``mass``: that matrix, if already assembled).
     """
     n, _ = tet_shape(xq, mesh.order)
     rhs_e = np.matmul(n.T, weights[:, :, None] * values)  # (m, nn, c)
     ncomp = values.shape[-1]
     rhs = np.zeros((mesh.n_nodes, ncomp))
     np.add.at(rhs, mesh.cells.ravel(), rhs_e.reshape(-1, ncomp))
-    M = assemble_mass(mesh, degree)
-    return _block_pcg(M, rhs, rtol)
+    return _block_pcg(mass_from_weights(mesh, xq, weights) if mass is None else mass, rhs, rtol)
 
 
 def _block_pcg(M, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray:
@@ -166,27 +167,59 @@ def _block_pcg(M, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray
     raise FESolverError(f"L2 projection: CG on the mass matrix did not converge in {maxiter} iterations")
 
 
+class StressRecovery:
+    """Stresses of displacement fields on one mesh and material (MPa).
+
+    What depends on the geometry only is computed once and kept: the shape-function
+    gradients at the quadrature points and at the element nodes, the quadrature points and
+    weights, and the projection's mass matrix. The default quadrature degree 2 order
+    integrates the mass matrix exactly on straight elements; the projection uses the same rule
+    for M and int N sigma dV, so that a constant stress is recovered exactly on curved
+    elements too.
+
+    Examples
+    --------
+    >>> import numpy as np, fe
+    >>> cube = fe.primitives.box((1.0, 1.0, 1.0), (1, 1, 1))
+    >>> u = np.zeros((cube.n_nodes, 3)); u[:, 0] = 1e-3 * cube.points[:, 0]     # eps_xx = 1e-3
+    >>> recovery = fe.StressRecovery(cube, fe.Material(2.0e5, 0.0))
+    >>> round(float(recovery.compute(u).nodal[:, 0, 0].mean()), 9)           # E eps, MPa
+    200.0
+    """
+
+    def __init__(self, mesh: TetMesh, material: Material, quadrature_order: int | None = None) -> None:
+        self.mesh, self.material = mesh, material
+        degree = 2 * mesh.order if quadrature_order is None else quadrature_order
+        self.xi, w = tet_rule(degree)
+        self.grads, det = element_gradients(mesh, self.xi)
+        self.node_grads, _ = element_gradients(mesh, TET_NODES[: mesh.cells.shape[1]])
+        nq, _ = tet_shape(self.xi, mesh.order)
+        self.points = np.einsum("qa,eai->eqi", nq, mesh.points[mesh.cells])
+        self.weights = det * w
+        self.mass = mass_from_weights(mesh, self.xi, self.weights)
+
+    def _stress(self, ue: np.ndarray, grads: np.ndarray) -> np.ndarray:
+        h = np.matmul(ue.transpose(0, 2, 1)[:, None], grads)        # du_j / dx_k, (m, q, 3, 3)
+        return self.material.stress(0.5 * (h + np.swapaxes(h, -1, -2)))
+
+    def compute(self, u: np.ndarray) -> StressResult:
+        """Stress at quadrature points, element means/maxima and the L2-recovered nodal
+        stress of the displacement u ((n_dofs,) or (n_nodes, 3), mm)."""
+        ue = _check_u(self.mesh, u)[self.mesh.cells]                  # (m, nn, 3)
+        sig = self._stress(ue, self.grads)
+        wdet = self.weights
+        mean = np.einsum("eq,eqij->eij", wdet, sig) / wdet.sum(axis=1)[:, None, None]
+        sig_nodes = self._stress(ue, self.node_grads)
+        vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
+        p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
+        nodal = from_voigt(l2_projection(self.mesh, self.xi, to_voigt(sig), wdet, mass=self.mass))
+        return StressResult(quadrature_points=self.points, quadrature_stress=sig, element_mean=mean,
+                            element_node_stress=sig_nodes, element_max_von_mises=vm_max,
+                            element_max_principal=p_max, nodal=nodal)
+
+
 def compute_stress(mesh: TetMesh, material: Material, u: np.ndarray,
                    quadrature_order: int | None = None) -> StressResult:
-    """Stress at quadrature points, element means/maxima and L2-recovered nodal stress.
-
-    The default quadrature degree 2 order integrates the mass matrix exactly on straight
-    elements; the projection uses the same rule for M and int N sigma dV, so that a
-    constant stress is recovered exactly on curved elements too.
-    """
-    degree = 2 * mesh.order if quadrature_order is None else quadrature_order
-    xi, w = tet_rule(degree)
-    eps, det = strain_at(mesh, u, xi)
-    sig = material.stress(eps)
-    nq, _ = tet_shape(xi, mesh.order)
-    xq = np.einsum("qa,eai->eqi", nq, mesh.points[mesh.cells])
-    wdet = det * w
-    mean = np.einsum("eq,eqij->eij", wdet, sig) / wdet.sum(axis=1)[:, None, None]
-    nodes_ref = TET_NODES[: mesh.cells.shape[1]]
-    sig_nodes = material.stress(strain_at(mesh, u, nodes_ref)[0])
-    vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
-    p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
-    nodal = from_voigt(l2_projection(mesh, xi, to_voigt(sig), wdet, degree))
-    return StressResult(quadrature_points=xq, quadrature_stress=sig, element_mean=mean,
-                        element_node_stress=sig_nodes, element_max_von_mises=vm_max,
-                        element_max_principal=p_max, nodal=nodal)
+    """Stress of one displacement field (`StressRecovery`; for several fields on one mesh,
+    keep a `StressRecovery`)."""
+    return StressRecovery(mesh, material, quadrature_order).compute(u)

@@ -168,6 +168,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     width_scale = case.design.face_width_mm / mesh_report.width_mm
     states: list[AngleState] = []
     alone = None
+    recovery = fe.StressRecovery(mesh, model.material)
     for key in ("wave_generator_solve_s", "contact_s", "stress_s"):
         timings[key] = 0.0
     for i, psi in enumerate(angles):
@@ -181,13 +182,12 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
         with log.step(f"stage 1: wave generator alone {label}", "wave_generator_solve_s"):
             alone = model.solve_stage(system, WAVE_GENERATOR_STAGE, initial=alone)
             u_alone = alone.u if alone is not None else system.solve(np.zeros(model.mesh.n_dofs))
-            summary_alone = summarize_stress(mesh, fe.compute_stress(mesh, model.material, u_alone[:mesh.n_dofs]),
-                                             limit, pair, psi, extent)
+            summary_alone = summarize_stress(mesh, recovery.compute(u_alone[:mesh.n_dofs]), limit, pair, psi, extent)
         with log.step(f"stage 2: wave generator and circular spline {label}", "contact_s"):
             full = _squeeze(model, system, alone, findings, psi)
             contact = flexspline_view(full, mesh.n_nodes)
         with log.step("stresses", "stress_s"):
-            stress = fe.compute_stress(mesh, model.material, contact.u)
+            stress = recovery.compute(contact.u)
         teeth = compare_teeth(pair, mesh, contact.surfaces[CIRCULAR_SPLINE_STAGE], width_scale, psi, extent)
         balls = model.balls
         states.append(AngleState(wg_angle_rad=float(psi), contact=contact, stress=stress,
