@@ -68,9 +68,13 @@ def _check_u(mesh: TetMesh, u: np.ndarray) -> np.ndarray:
 def strain_at(mesh: TetMesh, u: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Strain tensors (m, q, 3, 3) at reference points xi (q, 3), and det J (m, q)."""
     grads, det = element_gradients(mesh, xi)
-    ue = _check_u(mesh, u)[mesh.cells]  # (m, nn, 3)
+    return _strain(_check_u(mesh, u)[mesh.cells], grads), det
+
+
+def _strain(ue: np.ndarray, grads: np.ndarray) -> np.ndarray:
+    """Strain (m, q, 3, 3) of element displacements ue (m, nn, 3) with gradients (m, q, nn, 3)."""
     h = np.matmul(ue.transpose(0, 2, 1)[:, None], grads)  # du_j / dx_k, (m, q, 3, 3)
-    return 0.5 * (h + np.swapaxes(h, -1, -2)), det
+    return 0.5 * (h + np.swapaxes(h, -1, -2))
 
 
 def strain_energy(mesh: TetMesh, material: Material, u: np.ndarray) -> float:
@@ -198,18 +202,14 @@ class StressRecovery:
         self.weights = det * w
         self.mass = mass_from_weights(mesh, self.xi, self.weights)
 
-    def _stress(self, ue: np.ndarray, grads: np.ndarray) -> np.ndarray:
-        h = np.matmul(ue.transpose(0, 2, 1)[:, None], grads)        # du_j / dx_k, (m, q, 3, 3)
-        return self.material.stress(0.5 * (h + np.swapaxes(h, -1, -2)))
-
     def compute(self, u: np.ndarray) -> StressResult:
         """Stress at quadrature points, element means/maxima and the L2-recovered nodal
         stress of the displacement u ((n_dofs,) or (n_nodes, 3), mm)."""
         ue = _check_u(self.mesh, u)[self.mesh.cells]                  # (m, nn, 3)
-        sig = self._stress(ue, self.grads)
+        sig = self.material.stress(_strain(ue, self.grads))
         wdet = self.weights
         mean = np.einsum("eq,eqij->eij", wdet, sig) / wdet.sum(axis=1)[:, None, None]
-        sig_nodes = self._stress(ue, self.node_grads)
+        sig_nodes = self.material.stress(_strain(ue, self.node_grads))
         vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
         p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
         nodal = from_voigt(l2_projection(self.mesh, self.xi, to_voigt(sig), wdet, mass=self.mass))
