@@ -11,7 +11,9 @@ most 180 s cold and 90 s cached, on 2 cores) and the price of the error bar, cac
 cached one level, both measured here. Also each run's exit code (1 is a margin that fails, the
 design's verdict, not an error).
 
-Run: .venv/bin/python bench/verify.py [CASE]
+Run: .venv/bin/python bench/swg_verify.py [CASE]
+(Not bench/verify.py: a script of that name would shadow the `verify` package for the other
+bench scripts, which Python runs with bench/ first on the path.)
 """
 from __future__ import annotations
 
