@@ -128,19 +128,19 @@ class StressResult:
 
 
 def l2_projection(mesh: TetMesh, xq: np.ndarray, values: np.ndarray, weights: np.ndarray,
-                  rtol: float = 1e-12, mass: sp.spmatrix | None = None) -> np.ndarray:
+                  mass: sp.spmatrix, rtol: float = 1e-12) -> np.ndarray:
     """Continuous nodal field (n, c) minimising the L2 distance to values (m, q, c).
 
     ``xq`` are the reference quadrature points (q, 3) and ``weights`` (m, q) = w det J their
-    weights; the consistent mass matrix M_ab = sum_q weights N_a N_b (mm^3) uses the same
-    rule (``mass``: that matrix, if already assembled).
+    weights; ``mass`` is the consistent mass matrix of the same rule, M_ab = sum_q weights
+    N_a N_b (mm^3, `fe.assembly.mass_from_weights`).
     """
     n, _ = tet_shape(xq, mesh.order)
     rhs_e = np.matmul(n.T, weights[:, :, None] * values)  # (m, nn, c)
     ncomp = values.shape[-1]
     rhs = np.zeros((mesh.n_nodes, ncomp))
     np.add.at(rhs, mesh.cells.ravel(), rhs_e.reshape(-1, ncomp))
-    return _block_pcg(mass_from_weights(mesh, xq, weights) if mass is None else mass, rhs, rtol)
+    return _block_pcg(mass, rhs, rtol)
 
 
 def _block_pcg(M, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray:
@@ -212,7 +212,7 @@ class StressRecovery:
         sig_nodes = self.material.stress(_strain(ue, self.node_grads))
         vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
         p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
-        nodal = from_voigt(l2_projection(self.mesh, self.xi, to_voigt(sig), wdet, mass=self.mass))
+        nodal = from_voigt(l2_projection(self.mesh, self.xi, to_voigt(sig), wdet, self.mass))
         return StressResult(quadrature_points=self.points, quadrature_stress=sig, element_mean=mean,
                             element_node_stress=sig_nodes, element_max_von_mises=vm_max,
                             element_max_principal=p_max, nodal=nodal)
