@@ -73,12 +73,12 @@ def solve_contact_penalty(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
                                  solver=system.solver, points=mesh.points)
         direction = penalised.solve(load - b @ (e @ (g[contact] - b.T @ u))) - u
         penalised.release()
-        alpha = 1.0
-        while True:
-            e_new = energy(u + alpha * direction)
-            if e_new <= e_u + 1e-12 * abs(e_u) or alpha < 1e-3:
-                break
+        alpha, e_new = 1.0, energy(u + direction)
+        # a step below the displacement tolerance changes the energy by less than its round-off
+        tiny = float(np.max(np.abs(direction))) <= tol_u_mm
+        while not tiny and e_new > e_u + 1e-12 * abs(e_u) and alpha >= 1e-3:
             alpha *= 0.5
+            e_new = energy(u + alpha * direction)
         u_new = u + alpha * direction
         lam = np.zeros(surfaces.n_rows)
         lam[contact] = -(e @ (g[contact] + b.T @ (u_new - u)))

@@ -40,10 +40,22 @@ being a plain one so that the result is in exact equilibrium; ``ALWAYS`` does so
 first step; with ``OFF`` the force normals of a slow step are the mean of the last used and
 the current ones instead.
 
-Backtracking: a step after which the residual grew by more than `_BACKTRACK_GROWTH` times (and
-above `_BACKTRACK_FLOOR` gap tolerances) is halved (multipliers and displacement, both linear in the step at fixed normals), up to
-`_MAX_BACKTRACKS` times, before the iteration goes on (a stiffening interface such as a nearly
-unloaded Hertz ball, whose tangent compliance is almost infinite, makes a full step overshoot).
+Backtracking (a trust region on the linearisation): a step is halved (multipliers and
+displacement, both linear in the step at fixed normals), up to `_MAX_BACKTRACKS` times, before
+the iteration goes on, when after it
+
+- the residual grew by more than `_BACKTRACK_GROWTH` times (and is above `_BACKTRACK_FLOOR` gap
+  tolerances): a stiffening interface such as a nearly unloaded Hertz ball, whose tangent
+  compliance is almost infinite, makes a full step overshoot; or
+- the normal of a loaded row turned by more than ``trust_angle_rad``: the linearised gap
+  g + n . du holds while a row slides by s << R over an obstacle of radius of curvature R, and
+  the normal turns by s / R. A soft body (a thin ring on a flexible bearing) pressed onto a
+  small rounding (R = 0.03 mm) slides by tens of micrometres in one full step, its normals turn
+  by 0.2-1 rad, and the plain iteration then jumps between the two sides of the rounding.
+  The region is kept: each halving for a turned normal halves the share of the LCP step the
+  following steps take (down to `_MIN_STEP_SCALE`), and each step taken whole at its share
+  doubles it again (up to 1), so the iteration takes full Newton steps once its linearisation
+  holds.
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
 normals moved by <= tol_normal since the last solve. Otherwise FEContactError with the
@@ -83,6 +95,8 @@ _SECANT_FLOOR_TOLERANCES = 10.0
 #: A step whose residual grew by more than this factor is halved (at most _MAX_BACKTRACKS times).
 _BACKTRACK_GROWTH = 10.0
 _MAX_BACKTRACKS = 4
+#: The smallest share of an LCP step the trust region takes.
+_MIN_STEP_SCALE = 1.0 / 64.0
 #: ... and only a residual above this many gap tolerances (round-off near convergence is not growth).
 _BACKTRACK_FLOOR = 100.0
 
@@ -101,6 +115,8 @@ class ContactOptions:
 
     tol_gap_mm: tolerance on penetration and on |gap| of active rows (mm);
     tol_normal: tolerance on the change of normals between the last solve and the result;
+    trust_angle_rad: a step after which a loaded row's normal turned by more than this (rad)
+    is halved (module docstring; ``inf`` switches it off);
     candidate_gap_mm: rows within this distance of the obstacle get compliance columns;
     refresh_angle_rad: recompute a column when its mean normal turned by more than this;
     max_iterations: outer geometric iterations;
@@ -114,6 +130,7 @@ class ContactOptions:
 
     tol_gap_mm: float = 1e-8
     tol_normal: float = 1e-6
+    trust_angle_rad: float = 0.1
     candidate_gap_mm: float = 0.01
     refresh_angle_rad: float = 0.05
     max_iterations: int = 50
@@ -126,6 +143,8 @@ class ContactOptions:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise FEInputError(f"ContactOptions.{name}", value, "a finite positive number")
+        if not self.trust_angle_rad > 0.0:
+            raise FEInputError("ContactOptions.trust_angle_rad", self.trust_angle_rad, "a positive angle in rad, or inf")
         if not (np.isfinite(self.candidate_gap_mm) and self.candidate_gap_mm >= 0.0):
             raise FEInputError("ContactOptions.candidate_gap_mm", self.candidate_gap_mm,
                                "a finite distance >= 0 in mm")
@@ -194,6 +213,7 @@ class _DualIteration:
         self.lcp_iterations = self.n_curvature_solves = 0
         self.before: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # (lam, u, u_plain) of the last step
         self.backtracks = 0
+        self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
 
     @property
     def timings(self) -> dict[str, float]:
@@ -238,19 +258,36 @@ class _DualIteration:
 
     def backtrack(self) -> bool:
         """Halve the last step (multipliers and displacement, both linear in it at fixed normals)
-        when it made the residual grow by more than `_BACKTRACK_GROWTH`; True if it did."""
+        when it made the residual grow by more than `_BACKTRACK_GROWTH` or turned a loaded normal
+        by more than the trust angle; True if it did."""
         r = self.residuals
         merit = max(r.max_penetration, r.max_active_gap)
-        if (self.before is None or self.backtracks >= _MAX_BACKTRACKS
-                or not merit > max(_BACKTRACK_GROWTH * self.previous_merit, _BACKTRACK_FLOOR * self.opt.tol_gap_mm)):
+        grew = merit > max(_BACKTRACK_GROWTH * self.previous_merit, _BACKTRACK_FLOOR * self.opt.tol_gap_mm)
+        turned = r.normal_change > self.opt.trust_angle_rad
+        if self.before is None:
             return False
-        lam, u, u_plain = self.before
-        self.lam = 0.5 * (lam + self.lam)
-        self.u, self.u_plain = 0.5 * (u + self.u), 0.5 * (u_plain + self.u_plain)
-        self.defect = float(np.max(np.abs(self.u - self.u_plain)))
+        if not (grew or turned):
+            if self.backtracks == 0:            # a step taken whole at its scale: widen the region
+                self.step_scale = min(1.0, 2.0 * self.step_scale)
+            return False
+        if self.backtracks >= _MAX_BACKTRACKS:
+            return False
+        self._blend(0.5)
+        if turned:
+            self.step_scale = max(0.5 * self.step_scale, _MIN_STEP_SCALE)
         self.backtracks += 1
-        self.progress.say(f"residual grew to {merit:.2e} mm: step halved ({self.backtracks}/{_MAX_BACKTRACKS})")
+        why = (f"normals turned by {r.normal_change:.2e} rad" if turned else f"residual grew to {merit:.2e} mm")
+        self.progress.say(f"{why}: step halved ({self.backtracks}/{_MAX_BACKTRACKS}), "
+                          f"next steps at {self.step_scale:.3g} of the LCP step")
         return True
+
+    def _blend(self, share: float) -> None:
+        """Move back to `before` + share x (the state - `before`): multipliers and displacement are
+        linear in the step at fixed normals."""
+        lam, u, u_plain = self.before
+        self.lam = lam + share * (self.lam - lam)
+        self.u, self.u_plain = u + share * (self.u - u), u_plain + share * (self.u_plain - u_plain)
+        self.defect = float(np.max(np.abs(self.u - self.u_plain)))
 
     def check_progress(self, iteration: int) -> None:
         """Raise FEContactError when diverging or out of iterations; note a slow step."""
@@ -322,6 +359,8 @@ class _DualIteration:
             self.u = (self.u_plain if self.coupling is None
                       else self.u + self.coupling.correct(self.u_plain - self.u))
             self.defect = float(np.max(np.abs(self.u - self.u_plain)))      # mm, 0 for a plain step
+        if self.step_scale < 1.0:
+            self._blend(self.step_scale)
 
     def result(self, iteration: int, total_s: float) -> ContactResult:
         self.timings["total"] = total_s
