@@ -40,6 +40,7 @@ from .model import CIRCULAR_SPLINE_STAGE, WAVE_GENERATOR_STAGE, BearingState, FE
 from .settings import VerifySettings
 from .stress_checks import StressSummary, summarize_stress
 from .teeth import ToothRow, compare_teeth
+from .tip_indentation import tip_indentation_mm
 
 if TYPE_CHECKING:
     from .verdict import StressCheck
@@ -188,7 +189,8 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
             contact = flexspline_view(full, mesh.n_nodes)
         with log.step("stresses", "stress_s"):
             stress = recovery.compute(contact.u)
-        teeth = compare_teeth(pair, mesh, contact.surfaces[CIRCULAR_SPLINE_STAGE], width_scale, psi, extent)
+        teeth = compare_teeth(pair, mesh, contact.surfaces[CIRCULAR_SPLINE_STAGE], width_scale, psi, extent,
+                              tip_indentation_mm(pair, mesh, contact.u, psi))
         balls = model.balls
         states.append(AngleState(wg_angle_rad=float(psi), contact=contact, stress=stress,
                                  summary=summarize_stress(mesh, stress, limit, pair, psi, extent),
@@ -198,6 +200,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
                                  bearing_without_circular_spline=None if balls is None or alone is None
                                  else balls.state(alone)))
 
+    findings += indentation_findings(pair, states, mesh_report.size_tooth_mm)
     critical = max(states, key=lambda a: a.summary.max_nodal_mpa)
     with log.step("resolving the contact patches", "contact_patches_s"):
         patches = resolve_patches(mesh, critical.contact.u, critical.stress,
@@ -228,6 +231,27 @@ def mesh_findings(pair: MeshingPair, mesh_report: MeshReport) -> list[Finding]:
                     f"flexspline tooth mesh size {mesh_report.size_tooth_mm:.4f} mm: the contact at the "
                     "circular-spline tip is not resolved, so the local peak stress there is mesh-dependent "
                     "(raise circular_spline.tip_rounding_coef or refine mesh.size_tooth_mm)")]
+
+
+#: A tip indentation above this (mm) is reported: 2 % of the -5 um interference of the method.
+TIP_INDENTATION_LIMIT_MM = 1e-4
+
+
+def indentation_findings(pair: MeshingPair, states: list[AngleState], size_tooth_mm: float) -> list[Finding]:
+    """A warning when a circular-spline tip rounding reaches into the deformed flexspline faces
+    by more than `TIP_INDENTATION_LIMIT_MM` at any angle (`verify.tip_indentation`)."""
+    deepest = max(((r.tip_indentation_mm, r.tooth, s.wg_angle_rad) for s in states for r in s.teeth),
+                  default=(0.0, None, 0.0))
+    depth, tooth, psi = deepest
+    if depth <= TIP_INDENTATION_LIMIT_MM:
+        return []
+    teeth = sorted({r.tooth for s in states for r in s.teeth if r.tip_indentation_mm > TIP_INDENTATION_LIMIT_MM})
+    rho = pair.circular.tip_rounding.radius_mm
+    return [Finding("warning", "tip_indentation",
+                    f"circular-spline tip roundings reach up to {depth * 1e3:.2f} um into the deformed flexspline "
+                    f"faces (tooth {tooth} at {np.degrees(psi):.3f} deg; teeth {teeth}): the contact rows on "
+                    f"flexspline faces of {size_tooth_mm:.3f} mm do not hold a rounding of radius {rho:.3f} mm, "
+                    "so the forces of these tip contacts are too low (README, limitations)")]
 
 
 def flexspline_view(result: ContactResult, n_nodes: int) -> ContactResult:

@@ -2,7 +2,11 @@
 
 Each --vary KEY=START:STOP:N gives N evenly spaced values (ends included) of a dotted case
 key (e.g. gear.flexspline.shift_correction); candidates are the Cartesian product. Each
-candidate runs the gap model, and the FE verification unless --gap-only. Candidates run in a
+candidate runs the gap model, and the FE verification unless --gap-only, on --levels mesh
+levels (default 1, a quick mode without error bars, as the table says; 3 gives each candidate
+the verdict's error bars, at about four times the time). Each row has the governing check (the
+mechanism of smallest yield margin, its von Mises value and error band in MPa), the largest
+tooth force and, with the bearing, the largest ball load (N). Candidates run in a
 local process pool (--workers, default: the number of cores) or on a Dask cluster
 (--scheduler ADDRESS; needs the optional `cluster` extra). Outputs in results/<name>/:
 sweep.csv, sweep.json, sweep.md and sweep.png (H_min, negative positions, maximum von Mises
@@ -29,6 +33,8 @@ from gear.errors import DesignError, InputError
 
 from .case import parse_case
 from .exit_codes import EXIT_ERROR, EXIT_OK
+from .verdict import MAX_LEVELS
+from .verify_command import bounded_int
 from .output import ResultFolder
 from .pyplot import pyplot
 
@@ -97,9 +103,12 @@ def candidates(raw: dict, varied: list[tuple[str, np.ndarray]]) -> list[tuple[di
     return out
 
 
-def evaluate_candidate(doc: dict, gap_only: bool, cache_dir: str | None) -> dict[str, Any]:
-    """One candidate's summary row; errors become an `error` field (picklable, top level)."""
+def evaluate_candidate(doc: dict, gap_only: bool, cache_dir: str | None, levels: int = 1) -> dict[str, Any]:
+    """One candidate's summary row on `levels` mesh levels; errors become an `error` field
+    (picklable, top level)."""
+    from fe.contact import FEContactError
     from gear.gap import gap_analysis
+    from mesh import MeshQualityError
 
     t0 = time.perf_counter()
     row: dict[str, Any] = {"name": doc["name"]}
@@ -109,21 +118,38 @@ def evaluate_candidate(doc: dict, gap_only: bool, cache_dir: str | None) -> dict
         row.update(h_min_mm=gap.h_min_mm, h_max_mm=gap.h_max_mm, n_negative=gap.n_negative,
                    n_positions=gap.n_positions)
         if not gap_only:
-            from .run import run_verification
-            v = run_verification(case, cache_dir=None if cache_dir is None else Path(cache_dir))
-            row.update(max_von_mises_mpa=v.summary.max_nodal_mpa, yield_margin=v.summary.yield_margin,
-                       passed=v.passed, teeth_in_contact_fe=sum(r.in_contact_fe for r in v.angles[0].teeth))
-    except (InputError, DesignError, ArithmeticError, RuntimeError, ValueError) as err:
+            from .verdict import verify_with_levels
+            v = verify_with_levels(case, levels, cache_dir=None if cache_dir is None else Path(cache_dir))
+            row.update(_verdict_fields(v, levels))
+    except (InputError, DesignError, FEContactError, MeshQualityError, ArithmeticError, RuntimeError,
+            ValueError) as err:
         row["error"] = f"{type(err).__name__}: {err}"
     row["time_s"] = time.perf_counter() - t0
     return row
 
 
-def _run_local(docs: list[dict], gap_only: bool, cache_dir: str | None, workers: int) -> list[dict]:
+def _verdict_fields(v, levels: int) -> dict[str, Any]:
+    """The row's FE columns: the governing check (smallest margin), forces, the levels."""
+    governing = min(v.stress_checks, key=lambda c: c.margin)
+    error = governing.estimate.error
+    state = v.critical
+    row = {"levels": sum("failed" not in level for level in v.levels) if v.levels else levels,
+           "governing": governing.mechanism + ("" if governing.tooth is None else f" (tooth {governing.tooth})"),
+           "governing_von_mises_mpa": governing.estimate.value,
+           "governing_error_mpa": None if not np.isfinite(error) else float(error),
+           "max_von_mises_mpa": v.summary.max_nodal_mpa, "yield_margin": governing.margin, "passed": v.passed,
+           "teeth_in_contact_fe": sum(r.in_contact_fe for r in state.teeth),
+           "max_tooth_force_n": max(r.contact_force_n for r in state.teeth)}
+    if state.bearing is not None:
+        row["max_ball_load_n"] = float(state.bearing.loads_n.max())
+    return row
+
+
+def _run_local(docs: list[dict], gap_only: bool, cache_dir: str | None, workers: int, levels: int) -> list[dict]:
     if workers <= 1:
-        return [evaluate_candidate(d, gap_only, cache_dir) for d in docs]
+        return [evaluate_candidate(d, gap_only, cache_dir, levels) for d in docs]
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(evaluate_candidate, d, gap_only, cache_dir) for d in docs]
+        futures = [pool.submit(evaluate_candidate, d, gap_only, cache_dir, levels) for d in docs]
         rows = []
         for i, f in enumerate(futures):
             rows.append(f.result())
@@ -131,19 +157,21 @@ def _run_local(docs: list[dict], gap_only: bool, cache_dir: str | None, workers:
         return rows
 
 
-def _run_dask(docs: list[dict], gap_only: bool, cache_dir: str | None, address: str) -> list[dict]:
+def _run_dask(docs: list[dict], gap_only: bool, cache_dir: str | None, address: str, levels: int) -> list[dict]:
     try:
         from dask.distributed import Client
     except ImportError:
         raise InputError("--scheduler", address, "needs dask[distributed]: pip install -e '.[cluster]'") from None
     with Client(address) as client:
-        futures = client.map(evaluate_candidate, docs, gap_only=gap_only, cache_dir=cache_dir, pure=False)
+        futures = client.map(evaluate_candidate, docs, gap_only=gap_only, cache_dir=cache_dir, levels=levels,
+                             pure=False)
         return client.gather(futures)
 
 
 def _table(rows: list[dict], keys: list[str]) -> tuple[list[str], list[list[Any]]]:
-    cols = keys + ["h_min_mm", "h_max_mm", "n_negative", "n_positions", "max_von_mises_mpa",
-                   "yield_margin", "passed", "teeth_in_contact_fe", "time_s", "error"]
+    cols = keys + ["h_min_mm", "h_max_mm", "n_negative", "n_positions", "levels", "governing",
+                   "governing_von_mises_mpa", "governing_error_mpa", "max_von_mises_mpa", "yield_margin", "passed",
+                   "teeth_in_contact_fe", "max_tooth_force_n", "max_ball_load_n", "time_s", "error"]
     cols = [c for c in cols if any(c in r for r in rows)]
     return cols, [[r.get(c, "") for c in cols] for r in rows]
 
@@ -183,6 +211,8 @@ def add_sweep_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vary", action="append", required=True, metavar="KEY=START:STOP:N",
                    help="a dotted case key and its range; repeat for a grid")
     p.add_argument("--gap-only", action="store_true", help="rigid-geometry gap model only (no FE)")
+    p.add_argument("--levels", type=bounded_int("levels", MAX_LEVELS), default=1, metavar="N",
+                   help="mesh levels per candidate (default 1: no error bar; 3: the verdict's error bars)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
                    help="local processes (default: the number of cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
@@ -204,15 +234,17 @@ def run_sweep(args: argparse.Namespace) -> int:
     print(f"[sweep] {len(todo)} candidates of {base.name}", file=sys.stderr, flush=True)
     docs = [d for _, d in todo]
     if args.scheduler:
-        rows = _run_dask(docs, args.gap_only, cache_dir, args.scheduler)
+        rows = _run_dask(docs, args.gap_only, cache_dir, args.scheduler, args.levels)
     else:
-        rows = _run_local(docs, args.gap_only, cache_dir, args.workers)
+        rows = _run_local(docs, args.gap_only, cache_dir, args.workers, args.levels)
     rows = [values | row for (values, _), row in zip(todo, rows)]
     cols, table = _table(rows, keys)
     text = io.StringIO()
     csv.writer(text).writerows([cols] + table)
     md = ["# Sweep of " + base.name, "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     md += ["| " + " | ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in row) + " |" for row in table]
+    if not args.gap_only and args.levels == 1:
+        md += ["", "One mesh level per candidate: the von Mises values have no error bar (--levels 3 gives them)."]
     md += ["", "![sweep](sweep.png)", ""]
     with ResultFolder(args.out, base.name) as folder:
         folder.write_text("sweep.csv", text.getvalue())

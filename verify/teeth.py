@@ -7,7 +7,9 @@ of the tooth's surface nodes to the circular spline, deformed positions), the sm
 constraint-row gap (the gap the contact solver enforces: weighted over the faces around a
 face corner by default, so a sharp tip corner node may sit inside by up to about a
 micrometre while its row gap is 0), the contact force on the tooth (N, full face width),
-and the elastic accommodation FE gap - H of an interference. Lengths in mm.
+the elastic accommodation FE gap - H of an interference, and how deep a circular-spline tip
+rounding reaches into the tooth's deformed faces (`verify.tip_indentation`, 0 when the contact
+is held). Lengths in mm.
 """
 from __future__ import annotations
 
@@ -32,6 +34,7 @@ class ToothRow:
     contact_force_n: float
     in_contact_fe: bool
     accommodation_mm: float | None
+    tip_indentation_mm: float
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -107,10 +110,11 @@ def row_forces(tooth_forces: dict[int, np.ndarray], teeth: int, wg_angle_rad: fl
 
 
 def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, width_scale: float,
-                  wg_angle_rad: float = 0.0, extent: str = "quarter") -> list[ToothRow]:
+                  wg_angle_rad: float = 0.0, extent: str = "quarter",
+                  indentation_mm: dict[int, float] | None = None) -> list[ToothRow]:
     """Rows for every tooth of the model at wave-generator angle `wg_angle_rad` (rad);
     `width_scale` = face width / modelled width; extent "quarter" (symmetry planes at 0 and
-    pi/2) or "half" (cyclic)."""
+    pi/2) or "half" (cyclic); `indentation_mm`: the tip indentation per model tooth (mm)."""
     teeth_f = pair.design.teeth_flexspline
     teeth = node_tooth_index(mesh)
     row_tooth = teeth[surface.row_nodes]
@@ -134,6 +138,7 @@ def compare_teeth(pair: MeshingPair, mesh: fe.TetMesh, surface: SurfaceResult, w
         contact = bool(np.any(surface.multipliers[own] > 0.0))
         rigid = float(h) if in_window else None
         accommodation = None if rigid is None or rigid >= 0.0 else fe_gap - rigid
+        depth = max((indentation_mm or {}).get(int(k), 0.0) for k in indices[members])
         rows.append(ToothRow(int(label), float(np.degrees(phi)), rigid, fe_gap, row_gap,
-                             float(np.linalg.norm(force)) * width_scale, contact, accommodation))
+                             float(np.linalg.norm(force)) * width_scale, contact, accommodation, depth))
     return rows

@@ -285,15 +285,15 @@ def format_markdown(report: dict[str, Any]) -> str:
         f"Teeth in contact (FE): {report['teeth_in_contact_fe']}  ",
         f"Teeth with negative rigid clearance: {report['teeth_negative_rigid']}", "",
         "| tooth | phi [deg] | rigid clearance [um] | FE gap, nodes [um] | FE gap, rows [um] | contact force [N] "
-        "| accommodated [um] |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
+        "| accommodated [um] | circular-spline tip inside the faces [um] |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in report["per_tooth"]:
         if r["rigid_clearance_mm"] is None and not r["in_contact_fe"]:
             continue
         out.append(f"| {r['tooth']} | {r['phi_deg']:.2f} | {_fmt(r['rigid_clearance_mm'], 1e3, 3)} | "
                    f"{_fmt(r['fe_gap_mm'], 1e3, 3)} | {_fmt(r['fe_row_gap_mm'], 1e3, 3)} | {r['contact_force_n']:.2f} | "
-                   f"{_fmt(r['accommodation_mm'], 1e3, 3)} |")
+                   f"{_fmt(r['accommodation_mm'], 1e3, 3)} | {_fmt(r['tip_indentation_mm'], 1e3, 3)} |")
     out += ["", "![clearance and FE gaps](clearance_fe.png)", "", "![contact forces](contact_forces.png)", "",
             "![von Mises](von_mises.png)", "",
             "## Contact solution", "",

@@ -90,6 +90,36 @@ def test_results_are_cut_back_to_the_flexspline(small):
 
 
 @pytest.mark.slow
+def test_trust_region_makes_the_squeeze_converge_where_plain_steps_diverge(tmp_path, seed_cache):
+    """A pytetwild mesh of the small case on which the circular-spline stage with the bearing
+    diverged (penetration 0.35 mm after 8 iterations, normals turning by 0.2-1 rad per step):
+    with the trust region (steps halved while a loaded normal turns by more than 0.1 rad) it
+    converges to the tolerance; with it switched off it still diverges, so the mesh keeps
+    showing what the region is for."""
+    import dataclasses
+
+    from fe.contact import FEContactError
+    from verify.model import CIRCULAR_SPLINE_STAGE
+
+    assert seed_cache(tmp_path, variant="-trust-region"), "the shipped mesh no longer matches its cache key"
+    case = read_case(SMALL)
+    pair = MeshingPair.from_design(case.design)
+    mesh, report = build_flexspline_mesh(flexspline_section(case.design), case.mesh, name=case.name,
+                                         cache_dir=tmp_path / ".cache")
+    model = build_model(pair, mesh, case.settings, report.extent.kind, 0.0, report.plane_strain)
+    system = fe.LinearSystem(model.stiffness(), model.constraints)
+    alone = model.solve_stage(system, WAVE_GENERATOR_STAGE)
+    full = model.solve_stage(system, CIRCULAR_SPLINE_STAGE, initial=alone)
+    tol = case.settings.contact_tolerance_mm
+    assert full.residuals.max_penetration <= tol and full.residuals.max_active_gap <= tol
+    assert np.linalg.norm(full.surfaces[CIRCULAR_SPLINE_STAGE].force) > 1.0           # N, on the slice
+    plain = tuple(dataclasses.replace(s, options=dataclasses.replace(s.options, trust_angle_rad=np.inf))
+                  if s.name == CIRCULAR_SPLINE_STAGE else s for s in model.stages)
+    with pytest.raises(FEContactError):
+        dataclasses.replace(model, stages=plain).solve_stage(system, CIRCULAR_SPLINE_STAGE, initial=alone)
+
+
+@pytest.mark.slow
 def test_seed_wave_generator_stress_in_the_anchor_band_and_ball_plot(tmp_path):
     from verify.bearing_plots import plot_ball_loads
     from verify.run import run_verification

@@ -41,3 +41,25 @@ def test_out_of_range_value_names_the_key(tmp_path, capsys):
     code = main(["sweep", str(SEED), "--vary", "gear.module_mm=-1:0.3:2", "--gap-only", "--out", str(tmp_path)])
     assert code == 2
     assert "gear.module_mm" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_bearing_sweep_rows_carry_the_governing_check_and_ball_loads(tmp_path, seed_cache):
+    """Two ball counts of the small case on one mesh level (the shipped mesh): each row names
+    its governing mechanism, says it has one level and no error bar, and the fewer balls carry
+    the larger peak ball load."""
+    small = Path(__file__).resolve().parents[2] / "cases" / "small_m03_z100.toml"
+    case = tmp_path / "small_balls.toml"
+    case.write_text(small.read_text().replace("[flexspline]", "[wave_generator.bearing]\nball_count = 22\n\n"
+                                              "[flexspline]"))
+    seed_cache(tmp_path)
+    code = main(["sweep", str(case), "--vary", "wave_generator.bearing.ball_count=16:22:2", "--workers", "1",
+                 "--out", str(tmp_path)])
+    folder = tmp_path / "small_m03_z100"
+    rows = json.loads((folder / "sweep.json").read_text())["rows"]
+    assert code == 0 and all("error" not in r for r in rows), rows
+    assert [r["levels"] for r in rows] == [1, 1] and all(r["governing_error_mpa"] is None for r in rows)
+    assert all(r["governing"] and r["governing_von_mises_mpa"] > 0.0 for r in rows)
+    few, many = sorted(rows, key=lambda r: r["wave_generator.bearing.ball_count"])
+    assert few["max_ball_load_n"] > many["max_ball_load_n"] > 0.0
+    assert "no error bar" in (folder / "sweep.md").read_text()

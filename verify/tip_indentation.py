@@ -1,0 +1,66 @@
+"""How deep the circular-spline tip roundings reach into the deformed flexspline faces.
+
+The contact rows sit on the flexspline faces (weighted mean gaps per face corner by default).
+A tip rounding of the circular spline smaller than those faces (radius 0.03 mm under 0.09 mm
+faces on the seed) can press into a face between its nodes while every row's weighted gap is
+still positive: the gap is averaged over a face on which it grows as s^2 / (2 rho) away from the
+rounding. This check looks from the other side. Points on every tip rounding of the circular
+spline in the mesh's angular extent (`POINTS_PER_ROUNDING` along each arc, at `HEIGHTS` heights
+through the slice) are projected on the deformed flexspline tooth faces (`fe.contact.
+MasterSurface`: the closest point on the curved P2 faces, signed distance d positive outside the
+flexspline); the indentation of a flexspline tooth is max(0, -d) over the points whose foot lies
+on its faces (mm). A resolved contact has no indentation; the rows' tolerance is 1e-7 mm.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+import fe
+from common.rotation import rotate_xy
+from fe.contact.master import MasterSurface
+from gear.gap import MeshingPair
+from gear.kinematics import circular_spline_rotation_rad
+from mesh import TOOTH_FACE_TAGS
+
+POINTS_PER_ROUNDING = 61
+HEIGHTS = 3
+#: Points farther than this from the flexspline faces (mm) are not near any contact.
+NEAR_MM = 0.02
+
+
+def rounding_points(pair: MeshingPair, wg_angle_rad: float, theta_range_rad: tuple[float, float]) -> np.ndarray:
+    """Points (k, 2) in mm on both tip roundings of every circular-spline tooth whose centre lies
+    in `theta_range_rad` (widened by a pitch), turned as at wave-generator angle `wg_angle_rad`."""
+    circular = pair.circular
+    rounding = circular.tip_rounding
+    if rounding is None:
+        return np.zeros((0, 2))
+    arc = rounding.evaluate(np.linspace(0.0, 1.0, POINTS_PER_ROUNDING))
+    edges = np.vstack([arc, arc * [1.0, -1.0]])              # both sides of space 0 (mirror about x)
+    pitch = circular.pitch_angle_rad
+    turn = circular_spline_rotation_rad(pair.design, wg_angle_rad)
+    lo, hi = theta_range_rad
+    spaces = np.arange(np.floor((lo - turn) / pitch) - 1, np.ceil((hi - turn) / pitch) + 2)
+    return np.vstack([rotate_xy(edges, k * pitch + turn) for k in spaces])
+
+
+def tip_indentation_mm(pair: MeshingPair, mesh: fe.TetMesh, u: np.ndarray, wg_angle_rad: float) -> dict[int, float]:
+    """Deepest indentation (mm, >= 0) of a circular-spline tip rounding into each flexspline
+    tooth of the mesh (keys: the mesh's `tooth` index), at displacement `u` (n_dofs,) mm."""
+    tags = tuple(t for t in TOOTH_FACE_TAGS if t in mesh.face_tags)
+    theta = np.arctan2(mesh.points[:, 1], mesh.points[:, 0])
+    points_xy = rounding_points(pair, wg_angle_rad, (float(theta.min()), float(theta.max())))
+    z = mesh.points[:, 2]
+    heights = np.linspace(z.min(), z.max(), HEIGHTS + 2)[1:-1]
+    points = np.vstack([np.column_stack([points_xy, np.full(len(points_xy), h)]) for h in heights])
+    projection = MasterSurface(mesh, tags).project(points, u)
+    near = np.abs(projection.distance) <= NEAR_MM
+    foot_rest = np.einsum("kb,kbi->ki", projection.shape[near], mesh.points[projection.face_nodes[near]])
+    pitch_f = 2.0 * np.pi / pair.design.teeth_flexspline
+    tooth = np.round(np.arctan2(foot_rest[:, 1], foot_rest[:, 0]) / pitch_f).astype(int)
+    depth = np.maximum(0.0, -projection.distance[near])
+    out = {int(k): 0.0 for k in np.unique(np.asarray(mesh.cell_data["tooth"], dtype=int))}
+    for k, d in zip(tooth, depth):
+        if int(k) in out:
+            out[int(k)] = max(out[int(k)], float(d))
+    return out
