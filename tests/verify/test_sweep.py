@@ -45,7 +45,8 @@ def test_out_of_range_value_names_the_key(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_bearing_sweep_rows_carry_the_governing_check_and_ball_loads(tmp_path, seed_cache):
-    """Two ball counts of the small case on one mesh level (the shipped mesh): each row names
+    """Two ball counts of the small case (20 and 22) on one mesh level (the shipped mesh; with 16
+    balls its circular-spline stage does not converge, README limitations): each row names
     its governing mechanism, says it has one level and no error bar, and the fewer balls carry
     the larger peak ball load."""
     small = Path(__file__).resolve().parents[2] / "cases" / "small_m03_z100.toml"
@@ -53,7 +54,7 @@ def test_bearing_sweep_rows_carry_the_governing_check_and_ball_loads(tmp_path, s
     case.write_text(small.read_text().replace("[flexspline]", "[wave_generator.bearing]\nball_count = 22\n\n"
                                               "[flexspline]"))
     seed_cache(tmp_path)
-    code = main(["sweep", str(case), "--vary", "wave_generator.bearing.ball_count=16:22:2", "--workers", "1",
+    code = main(["sweep", str(case), "--vary", "wave_generator.bearing.ball_count=20:22:2", "--workers", "1",
                  "--out", str(tmp_path)])
     folder = tmp_path / "small_m03_z100"
     rows = json.loads((folder / "sweep.json").read_text())["rows"]

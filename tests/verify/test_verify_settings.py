@@ -29,8 +29,8 @@ def _settings(**sections):
 def test_seed_settings():
     s = _settings()
     assert s.material.yield_strength_mpa == 835.0 and s.material.youngs_modulus_mpa == 206000.0
-    # the seed runs the rigid-cam bound until the bearing converges on it; the default is the bearing
-    assert s.wave_generator is WaveGeneratorModel.RIGID_CAM and s.min_yield_margin == 0.5
+    # the seed runs on its flexible bearing, which is also the default of a case without the key
+    assert s.wave_generator is WaveGeneratorModel.BEARING and s.min_yield_margin == 0.5
     assert VerifyOptions.from_table({}).wave_generator is WaveGeneratorModel.BEARING and s.solver is Solver.AUTO
     assert s.contact_constraint is RowKind.WEIGHTED
 
