@@ -24,13 +24,16 @@ from mesh import TOOTH_FACE_TAGS
 
 POINTS_PER_ROUNDING = 61
 HEIGHTS = 3
-#: Points farther than this from the flexspline faces (mm) are not near any contact.
+#: Points farther than this outside the flexspline faces (mm) are not near any contact (points
+#: inside count at any depth).
 NEAR_MM = 0.02
 
 
 def rounding_points(pair: MeshingPair, wg_angle_rad: float, theta_range_rad: tuple[float, float]) -> np.ndarray:
-    """Points (k, 2) in mm on both tip roundings of every circular-spline tooth whose centre lies
-    in `theta_range_rad` (widened by a pitch), turned as at wave-generator angle `wg_angle_rad`."""
+    """Points (k, 2) in mm on the circular-spline tip roundings at polar angles in
+    `theta_range_rad` (the mesh's extent: a rounding beyond a symmetry cut belongs to the mirror
+    image, which is not meshed), turned as at wave-generator angle `wg_angle_rad`; none for sharp
+    tips (tip_rounding_coef = 0)."""
     circular = pair.circular
     rounding = circular.tip_rounding
     if rounding is None:
@@ -41,7 +44,9 @@ def rounding_points(pair: MeshingPair, wg_angle_rad: float, theta_range_rad: tup
     turn = circular_spline_rotation_rad(pair.design, wg_angle_rad)
     lo, hi = theta_range_rad
     spaces = np.arange(np.floor((lo - turn) / pitch) - 1, np.ceil((hi - turn) / pitch) + 2)
-    return np.vstack([rotate_xy(edges, k * pitch + turn) for k in spaces])
+    points = np.vstack([rotate_xy(edges, k * pitch + turn) for k in spaces])
+    theta = np.arctan2(points[:, 1], points[:, 0])
+    return points[(theta >= lo) & (theta <= hi)]
 
 
 def tip_indentation_mm(pair: MeshingPair, mesh: fe.TetMesh, u: np.ndarray, wg_angle_rad: float) -> dict[int, float]:
@@ -50,16 +55,18 @@ def tip_indentation_mm(pair: MeshingPair, mesh: fe.TetMesh, u: np.ndarray, wg_an
     tags = tuple(t for t in TOOTH_FACE_TAGS if t in mesh.face_tags)
     theta = np.arctan2(mesh.points[:, 1], mesh.points[:, 0])
     points_xy = rounding_points(pair, wg_angle_rad, (float(theta.min()), float(theta.max())))
+    out = {int(k): 0.0 for k in np.unique(np.asarray(mesh.cell_data["tooth"], dtype=int))}
+    if points_xy.size == 0:
+        return out
     z = mesh.points[:, 2]
     heights = np.linspace(z.min(), z.max(), HEIGHTS + 2)[1:-1]
     points = np.vstack([np.column_stack([points_xy, np.full(len(points_xy), h)]) for h in heights])
     projection = MasterSurface(mesh, tags).project(points, u)
-    near = np.abs(projection.distance) <= NEAR_MM
+    near = projection.distance <= NEAR_MM
     foot_rest = np.einsum("kb,kbi->ki", projection.shape[near], mesh.points[projection.face_nodes[near]])
     pitch_f = 2.0 * np.pi / pair.design.teeth_flexspline
     tooth = np.round(np.arctan2(foot_rest[:, 1], foot_rest[:, 0]) / pitch_f).astype(int)
     depth = np.maximum(0.0, -projection.distance[near])
-    out = {int(k): 0.0 for k in np.unique(np.asarray(mesh.cell_data["tooth"], dtype=int))}
     for k, d in zip(tooth, depth):
         if int(k) in out:
             out[int(k)] = max(out[int(k)], float(d))
