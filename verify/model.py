@@ -340,6 +340,10 @@ def ball_springs(pair: MeshingPair, bodies: fe.Bodies, extent: ExtentKind, wg_an
                        bodies=bodies)
 
 
+#: The trust region (rad) of the circular-spline stage on a compliant wave generator.
+SQUEEZE_TRUST_ANGLE_RAD = 0.1
+
+
 def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, wg_angle_rad: float,
                  balls: BallSprings | None = None) -> tuple[Stage, ...]:
     """The wave-generator stage and the circular-spline stage (module docstring).
@@ -352,7 +356,12 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
     ring is soft (a slice's rim bends by about 1 mm per N), the flexspline nodes slide over the
     0.03 mm circular-spline tip rounding and their normals turn by tenths of a radian; with
     columns 0.05 rad old (the default) the small case diverged on a mesh on which it now
-    converges (tests/verify/test_bearing_model.py keeps it)."""
+    converges (tests/verify/test_bearing_model.py keeps it). On a compliant wave generator
+    (bearing, Winkler layer) its steps keep a trust region of `SQUEEZE_TRUST_ANGLE_RAD` on the
+    normals (`fe.contact.ContactOptions.trust_angle_rad`): the soft ring slides over the tip
+    rounding by tens of micrometres per full step and the plain iteration diverged on some
+    meshes; on the rigid cam the pinched rim converges with full steps and diverged with halved
+    ones (the seed, measured), so there it is off."""
     options = contact_options(settings)
     model = settings.wave_generator
     prefix = f"{FLEXSPLINE_BODY}/" if balls is not None else ""
@@ -370,8 +379,10 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
     circular_spline = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
                                   tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags),
                                   name=CIRCULAR_SPLINE_STAGE)
+    compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
     squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm, rows=options.rows,
-                             curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3)
+                             curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,
+                             trust_angle_rad=SQUEEZE_TRUST_ANGLE_RAD if compliant else np.inf)
     return (Stage(name=WAVE_GENERATOR_STAGE, pairs=wave_generator, options=options),
             Stage(name=CIRCULAR_SPLINE_STAGE, pairs=(*wave_generator, circular_spline), options=squeeze,
                   start_from=WAVE_GENERATOR_STAGE))

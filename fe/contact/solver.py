@@ -55,7 +55,9 @@ the iteration goes on, when after it
   The region is kept: each halving for a turned normal halves the share of the LCP step the
   following steps take (down to `_MIN_STEP_SCALE`), and each step taken whole at its share
   doubles it again (up to 1), so the iteration takes full Newton steps once its linearisation
-  holds.
+  holds. It is off by default: a body pinched between two rigid obstacles (a ring between a
+  rigid cam and a rigid circular spline) turns its normals by 0.1-1 rad in steps that converge,
+  and halving them sent it off (0.9 mm after 8 iterations on the seed gear).
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
 normals moved by <= tol_normal since the last solve. Otherwise FEContactError with the
@@ -116,7 +118,7 @@ class ContactOptions:
     tol_gap_mm: tolerance on penetration and on |gap| of active rows (mm);
     tol_normal: tolerance on the change of normals between the last solve and the result;
     trust_angle_rad: a step after which a loaded row's normal turned by more than this (rad)
-    is halved (module docstring; ``inf`` switches it off);
+    is halved (module docstring; ``inf``, the default, switches it off);
     candidate_gap_mm: rows within this distance of the obstacle get compliance columns;
     refresh_angle_rad: recompute a column when its mean normal turned by more than this;
     max_iterations: outer geometric iterations;
@@ -130,7 +132,7 @@ class ContactOptions:
 
     tol_gap_mm: float = 1e-8
     tol_normal: float = 1e-6
-    trust_angle_rad: float = 0.1
+    trust_angle_rad: float = np.inf
     candidate_gap_mm: float = 0.01
     refresh_angle_rad: float = 0.05
     max_iterations: int = 50
