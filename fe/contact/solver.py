@@ -279,8 +279,8 @@ class _DualIteration:
             self.step_scale = max(0.5 * self.step_scale, _MIN_STEP_SCALE)
         self.backtracks += 1
         why = (f"normals turned by {r.normal_change:.2e} rad" if turned else f"residual grew to {merit:.2e} mm")
-        self.progress.say(f"{why}: step halved ({self.backtracks}/{_MAX_BACKTRACKS}), "
-                          f"next steps at {self.step_scale:.3g} of the LCP step")
+        region = f", next steps at {self.step_scale:.3g} of the LCP step" if turned else ""
+        self.progress.say(f"{why}: step halved ({self.backtracks}/{_MAX_BACKTRACKS}){region}")
         return True
 
     def _blend(self, share: float) -> None:
