@@ -11,8 +11,13 @@ size), and it passes when
 
     yield / (value + error) - 1 >= min_yield_margin.
 
-The report's results (fields, tooth rows, VTU) are those of the finest level. A finer level
-whose contact iteration diverges or whose mesh fails the quality gate ends the refinement: the
+The report's results (fields, tooth rows, VTU) are those of the finest level. A level whose
+contact iteration does not converge on its pytetwild mesh is meshed once more at sizes times
+`RETRY_SIZE_FACTOR` (another mesh: pytetwild's meshes differ from run to run anyway) before it
+counts as failed; the report's level entry keeps the first mesh's error (`retried_after`) and
+the sizes the verdict used. (On the seed with the bearing one level mesh in seven, measured, did
+not converge, see the README.) A finer level that still fails, or whose mesh fails the quality
+gate, ends the refinement: the
 verdict uses the levels before it (with two levels the GCI takes the formal order and the
 safety factor 3), and the report lists the failed level. With one level (``--levels 1``, the
 quick mode for sweeps) the checks have no error bar and say so.
@@ -40,6 +45,8 @@ LEVEL_RATIO = 1.3
 """Refinement ratio between successive mesh levels (Celik et al. recommend at least 1.3)."""
 MAX_LEVELS = 5
 DEFAULT_LEVELS = 3
+RETRY_SIZE_FACTOR = 0.97
+"""Sizes of the second mesh of a level whose contact did not converge on the first."""
 EXCLUSION_ELEMENTS = 2.0
 """Root-fillet nodes closer than this many tooth element sizes to a loaded node belong to the
 contact zone."""
@@ -115,18 +122,33 @@ def level_mechanisms(verification: Verification) -> list[MechanismValue]:
     return contact_zone_mechanisms(verification.contact_patches) + bulk
 
 
+def _resized(options: MeshOptions, factor: float) -> MeshOptions:
+    """The same mesh options at element sizes (and slice) times `factor`."""
+    changes = {"size_tooth_mm": options.size_tooth_mm * factor, "size_rim_mm": options.size_rim_mm * factor}
+    if options.width is WidthKind.SLICE and options.slice_mm is not None:
+        changes["slice_mm"] = options.slice_mm * factor
+    return dataclasses.replace(options, **changes)
+
+
 def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, wg_angles: int = 1) -> Verification:
     """The verification of the finest level with the stress checks of all `levels` levels
     (module docstring) and a summary of each level (coarse to fine)."""
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= MAX_LEVELS:
         raise InputError("levels", levels, f"an integer in [1, {MAX_LEVELS}]")
     design = case.design
-    runs, failed = [], None
+    runs, failed, retried = [], None, {}
     for level in range(1, levels + 1):
         options = level_mesh_options(verification_mesh_options(case, wg_angles, None), design.module_mm,
                                      design.face_width_mm, level)
         try:
-            runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles))
+            try:
+                runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles))
+            except FEContactError as err:
+                retried[level] = str(err)
+                options = _resized(options, RETRY_SIZE_FACTOR)
+                Progress("verify").warn(f"mesh level {level}: the contact did not converge on its mesh ({err}); "
+                                        f"meshing it again at {options.size_tooth_mm:.4f} mm")
+                runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles))
         except (FEContactError, MeshQualityError) as err:
             if level == 1:
                 raise
@@ -142,7 +164,8 @@ def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, w
     finest.levels = [{"level": k + 1, "size_tooth_mm": r.mesh_report.size_tooth_mm,
                       "size_rim_mm": r.mesh_report.size_rim_mm, "modelled_width_mm": r.mesh_report.width_mm,
                       "dof": r.mesh.n_dofs, "max_von_mises_mpa": r.summary.max_nodal_mpa,
-                      "total_s": r.timings_s.get("total_s", 0.0)} for k, r in enumerate(runs)]
+                      "total_s": r.timings_s.get("total_s", 0.0)}
+                     | ({"retried_after": retried[k + 1]} if k + 1 in retried else {}) for k, r in enumerate(runs)]
     if failed is not None:
         finest.levels.append(failed)
     return finest

@@ -231,6 +231,10 @@ def _stress_check_lines(report: dict[str, Any]) -> list[str]:
         order = "-" if conv["observed_order"] != conv["observed_order"] else f"{conv['observed_order']:.2f}"
         out.append(f"| {c['mechanism'].replace('_', ' ')} | {tooth} | {c['von_mises_mpa']:.1f} | {error} | {order} "
                    f"| {c['yield_margin']:.3f} | {'pass' if c['passed'] else '**FAIL**'} |")
+    for lv in levels:
+        if "retried_after" in lv:
+            out += ["", f"Mesh level {lv['level']}: the contact did not converge on its first mesh "
+                        f"({lv['retried_after']}); the level was meshed again at {lv['size_tooth_mm']:.4f} mm."]
     for lv in failed:
         out += ["", f"Mesh level {lv['level']} (tooth elements {lv['size_tooth_mm']:.4f} mm) failed and ended the "
                     f"refinement: {lv['failed']}"]

@@ -126,13 +126,14 @@ def test_seed_wave_generator_stress_in_the_anchor_band_and_ball_plot(tmp_path):
     overlaps the anchor's 100-200 MPa (143 MPa measured with strain gauges on another
     flexspline's surface); the finest value itself is printed (measured 204.7 MPa on one mesh,
     a fillet stress next to the anchor's smooth-surface gauges). The verification writes the
-    ball-load plot."""
+    ball-load plot (one level; a level-1 mesh of this test once did not converge, so it goes
+    through the verdict's second mesh)."""
     from verify.bearing_plots import plot_ball_loads
     from verify.convergence import estimate_discretization_error
-    from verify.run import run_verification, verification_mesh_options
+    from verify.run import verification_mesh_options
     from verify.settings import WaveGeneratorModel
     from verify.stress_checks import summarize_stress
-    from verify.verdict import level_mesh_options
+    from verify.verdict import level_mesh_options, verify_with_levels
 
     case = read_case(SEED)
     assert case.settings.wave_generator is WaveGeneratorModel.BEARING
@@ -153,7 +154,7 @@ def test_seed_wave_generator_stress_in_the_anchor_band_and_ball_plot(tmp_path):
     print(f"seed on its bearing, wave generator alone: {band.value:.1f} +- {band.error:.1f} MPa "
           f"(levels fine to coarse {[round(p, 1) for p in peaks]})")
     assert band.value - band.error <= 200.0 and band.value + band.error >= 100.0
-    v = run_verification(case, cache_dir=tmp_path / ".cache")
+    v = verify_with_levels(case, 1, cache_dir=tmp_path / ".cache")      # a failed contact gets a second mesh
     plot_ball_loads(tmp_path / "bearing_loads.png", v)
     assert (tmp_path / "bearing_loads.png").stat().st_size > 10_000
 

@@ -71,3 +71,28 @@ def test_gci_bounds_the_true_error_of_a_fe_stress():
           f"(order {est.observed_order:.2f}, extrapolated {est.extrapolated:.4f})")
     assert abs(est.value - exact[0]) <= est.error
     assert abs(est.extrapolated - exact[0]) < abs(est.value - exact[0])
+
+
+def test_a_level_whose_contact_fails_is_meshed_once_more(monkeypatch):
+    """verify_with_levels meshes a level again at sizes x RETRY_SIZE_FACTOR when its contact
+    did not converge, and stops at level 1 when the second mesh fails too (no FE here: the
+    verification is replaced by a recorder)."""
+    from pathlib import Path
+
+    import verify.verdict as verdict
+    from fe.contact import FEContactError
+    from verify.case import read_case
+
+    calls = []
+
+    def failing(case, mesh_options, cache_dir, wg_angles):
+        calls.append(mesh_options)
+        raise FEContactError("contact not converged after 50 iterations")
+
+    monkeypatch.setattr(verdict, "run_verification", failing)
+    case = read_case(Path(__file__).resolve().parents[2] / "cases" / "small_m03_z100.toml")
+    with pytest.raises(FEContactError):
+        verdict.verify_with_levels(case, 3)
+    assert len(calls) == 2
+    assert calls[1].size_tooth_mm == pytest.approx(calls[0].size_tooth_mm * verdict.RETRY_SIZE_FACTOR)
+    assert calls[1].size_rim_mm == pytest.approx(calls[0].size_rim_mm * verdict.RETRY_SIZE_FACTOR)
