@@ -265,8 +265,9 @@ def test_angle_series_with_fatigue(tmp_path, seed_cache):
 
 
 def test_failed_squeeze_names_the_angle_and_the_likely_cause(tmp_path, seed_cache, monkeypatch, capsys):
-    """A diverging stage 2 exits 2 with one line that names the angle and, since the small case's
-    0.03 mm tip rounding is below its 0.09 mm tooth mesh, the unresolved tip contact."""
+    """A stage 2 that diverges on both meshes of the level exits 2 with one line that names the
+    angle and, since the small case's 0.03 mm tip rounding is below its 0.09 mm tooth mesh, the
+    unresolved tip contact (after the warning that the level is meshed again)."""
     import verify.model
     from fe.contact import FEContactError
 
@@ -281,6 +282,7 @@ def test_failed_squeeze_names_the_angle_and_the_likely_cause(tmp_path, seed_cach
     seed_cache(tmp_path)
     code = main(["verify", str(SMALL), "--out", str(tmp_path), "--quiet", "--levels", "1"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1
-    assert "at wave-generator angle 0.000 deg" in err[0] and "tip rounding radius 0.0300 mm" in err[0]
+    # the level is meshed once more (a warning line), then the error: one line each
+    assert code == 2 and len(err) == 2 and "meshing it again" in err[0]
+    assert "at wave-generator angle 0.000 deg" in err[1] and "tip rounding radius 0.0300 mm" in err[1]
     assert not (tmp_path / "small_m03_z100").exists()
