@@ -282,7 +282,10 @@ def test_failed_squeeze_names_the_angle_and_the_likely_cause(tmp_path, seed_cach
     seed_cache(tmp_path)
     code = main(["verify", str(SMALL), "--out", str(tmp_path), "--quiet", "--levels", "1"])
     err = capsys.readouterr().err.strip().splitlines()
-    # the level is meshed once more (a warning line), then the error: one line each
-    assert code == 2 and len(err) == 2 and "meshing it again" in err[0]
-    assert "at wave-generator angle 0.000 deg" in err[1] and "tip rounding radius 0.0300 mm" in err[1]
+    # warnings ("[stage] ..." lines: the level meshed once more, and what the new mesh reports),
+    # then the error in one line
+    warnings, errors = [e for e in err if e.startswith("[")], [e for e in err if not e.startswith("[")]
+    assert code == 2 and len(errors) == 1 and err[-1] == errors[0], err
+    assert any("meshing it again" in w for w in warnings)
+    assert "at wave-generator angle 0.000 deg" in errors[0] and "tip rounding radius 0.0300 mm" in errors[0]
     assert not (tmp_path / "small_m03_z100").exists()
