@@ -54,11 +54,16 @@ contact zone."""
 
 def level_mesh_options(options: MeshOptions, module_mm: float, face_width_mm: float, level: int) -> MeshOptions:
     """The `[mesh]` options of level `level` (1 = the case's own, finer above)."""
+    return _divided(options, module_mm, face_width_mm, LEVEL_RATIO ** (level - 1))
+
+
+def _divided(options: MeshOptions, module_mm: float, face_width_mm: float, divisor: float) -> MeshOptions:
+    """The options with the tooth and rim element sizes (and a slice's thickness) divided by
+    `divisor`."""
     resolved = options.resolved(module_mm, face_width_mm)
-    scale = LEVEL_RATIO ** (level - 1)
-    changes = {"size_tooth_mm": resolved.size_tooth_mm / scale, "size_rim_mm": resolved.size_rim_mm / scale}
+    changes = {"size_tooth_mm": resolved.size_tooth_mm / divisor, "size_rim_mm": resolved.size_rim_mm / divisor}
     if options.width is WidthKind.SLICE:
-        changes["slice_mm"] = resolved.width_mm / scale
+        changes["slice_mm"] = resolved.width_mm / divisor
     return dataclasses.replace(options, **changes)
 
 
@@ -122,14 +127,6 @@ def level_mechanisms(verification: Verification) -> list[MechanismValue]:
     return contact_zone_mechanisms(verification.contact_patches) + bulk
 
 
-def _resized(options: MeshOptions, factor: float) -> MeshOptions:
-    """The same mesh options at element sizes (and slice) times `factor`."""
-    changes = {"size_tooth_mm": options.size_tooth_mm * factor, "size_rim_mm": options.size_rim_mm * factor}
-    if options.width is WidthKind.SLICE and options.slice_mm is not None:
-        changes["slice_mm"] = options.slice_mm * factor
-    return dataclasses.replace(options, **changes)
-
-
 def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, wg_angles: int = 1) -> Verification:
     """The verification of the finest level with the stress checks of all `levels` levels
     (module docstring) and a summary of each level (coarse to fine)."""
@@ -145,7 +142,7 @@ def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, w
                 runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles))
             except FEContactError as err:
                 retried[level] = str(err)
-                options = _resized(options, RETRY_SIZE_FACTOR)
+                options = _divided(options, design.module_mm, design.face_width_mm, 1.0 / RETRY_SIZE_FACTOR)
                 Progress("verify").warn(f"mesh level {level}: the contact did not converge on its mesh ({err}); "
                                         f"meshing it again at {options.size_tooth_mm:.4f} mm")
                 runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles))
