@@ -4,7 +4,7 @@ Public API::
 
     TetMesh, boundary_faces, merge_meshes, Material, assemble_stiffness, assemble_mass, Body, Bodies,
     Constraints, ConstraintSet, LinearSystem,
-    pressure_load, traction_load, body_force_load,
+    pressure_load, traction_load, stress_load, body_force_load,
     surface_mass_matrix, face_normals_at_quadrature, tag_area, nodal_normals,
     compute_stress, StressRecovery, StressResult, von_mises, principal_stresses, max_shear, strain_energy,
     write_vtu, write_pvd, primitives, FEError, FEInputError, FEMemoryError, FESolverError
@@ -17,7 +17,7 @@ from .assembly import Material, assemble_mass, assemble_stiffness
 from .bodies import Bodies, Body
 from .constraints import Constraints, ConstraintSet
 from .errors import FEError, FEInputError, FEMemoryError, FESolverError
-from .loads import body_force_load, pressure_load, traction_load
+from .loads import body_force_load, pressure_load, stress_load, traction_load
 from .mesh import TetMesh, boundary_faces, merge_meshes
 from .io import write_pvd, write_vtu
 from .solvers import LinearSystem, available_solvers, rigid_body_modes
@@ -29,7 +29,7 @@ from . import contact  # noqa: E402  (contact solver, built on the API above)
 __all__ = [
     "TetMesh", "boundary_faces", "merge_meshes", "Material", "assemble_stiffness", "Bodies", "Body",
     "assemble_mass", "Constraints", "ConstraintSet", "LinearSystem", "available_solvers",
-    "rigid_body_modes", "pressure_load", "traction_load", "body_force_load",
+    "rigid_body_modes", "pressure_load", "traction_load", "stress_load", "body_force_load",
     "surface_mass_matrix", "face_normals_at_quadrature", "tag_area", "nodal_normals",
     "compute_stress", "StressRecovery", "StressResult", "von_mises", "principal_stresses", "max_shear",
     "strain_energy", "write_vtu", "write_pvd", "primitives", "elements", "quadrature",

@@ -3,7 +3,7 @@
 Every DOF ends up in one of three classes:
 
 * prescribed: u_d = value (``fix``, ``prescribe``); these always take precedence;
-* dependent ("slave"): u_s = sum_m c_sm u_m (``symmetry``, ``tie``, ``periodic``), claimed
+* dependent ("slave"): u_s = sum_m c_sm u_m (``symmetry``, ``tie``, ``mortar_tie``, ``periodic``), claimed
   by the first rule (in call order) that names it;
 * free: the unknowns q.
 
@@ -27,6 +27,7 @@ from common.rotation import rotation_z
 from .elements import tri_shape
 from .errors import FEInputError
 from .mesh import TetMesh
+from .mortar import mortar_coefficients, plane_groups
 from .surface import face_quadrature
 
 
@@ -223,6 +224,41 @@ class Constraints:
         mdofs = (3 * np.repeat(masters, 3, axis=0) + np.tile(np.arange(3), slaves.size)[:, None])
         self._rules.append(("mpc", (sdofs, mdofs, np.repeat(nvals, 3, axis=0))))
         return self
+
+    def mortar_tie(self, slave_tag: str, master_tag: str, tol: float | None = None) -> "Constraints":
+        """Tie the faces of ``slave_tag`` to those of ``master_tag`` on a flat interface by the
+        mortar projection u_slave = M_ss^-1 M_sm u_master (fe.mortar; passes the patch test,
+        unlike :meth:`tie`). Each slave node's DOF depends on the master nodes of the whole
+        interface; make the finer side the slave. ``tol`` (mm, default 1e-6 of the interface
+        size) bounds flatness, straight edges and the area mismatch of the two sides.
+        """
+        slave, master = self.mesh.faces(slave_tag), self.mesh.faces(master_tag)
+        if tol is None:
+            both = self.mesh.points[np.unique(np.concatenate([slave.ravel(), master.ravel()]))]
+            tol = 1e-6 * max(np.ptp(both, axis=0).max(), 1.0)
+        s_label, s_planes = plane_groups(self.mesh.points, slave, tol)
+        m_label, m_planes = plane_groups(self.mesh.points, master, tol)
+        for g, plane in enumerate(s_planes):
+            match = np.flatnonzero((np.linalg.norm(m_planes[:, :3] - plane[:3], axis=1) < 1e-6)
+                                   & (np.abs(m_planes[:, 3] - plane[3]) < tol))
+            if match.size != 1:
+                raise FEInputError("master_tag", master_tag, f"faces on the plane of each part of {slave_tag!r} "
+                                                             f"(n = {np.round(plane[:3], 6).tolist()})")
+            self._mortar_rules(*mortar_coefficients(self.mesh.points, slave[s_label == g],
+                                                    master[m_label == match[0]], tol))
+        return self
+
+    def _mortar_rules(self, slaves: np.ndarray, masters: np.ndarray, C: np.ndarray) -> None:
+        """One rule per component: u_s,k = sum_m C_sm u_m,k."""
+        rows, cols = np.nonzero(C)
+        width = np.bincount(rows, minlength=slaves.size).max()
+        for k in range(3):       # pad each slave's master list to one width (zero coefficients)
+            m = np.zeros((slaves.size, width), dtype=np.int64)
+            c = np.zeros((slaves.size, width))
+            slot = np.arange(rows.size) - np.searchsorted(rows, rows)
+            m[rows, slot] = 3 * masters[cols] + k
+            c[rows, slot] = C[rows, cols]
+            self._rules.append(("mpc", (3 * slaves + k, m, c)))
 
     def periodic(self, pairs_or_tags, rotation, tol: float | None = None) -> "Constraints":
         """Cyclic constraint u_slave = R u_master.

@@ -83,6 +83,17 @@ def pressure_load(mesh: TetMesh, tag: str, pressure_mpa: float | Callable[[np.nd
     return _scatter(mesh, fq.faces, contrib)
 
 
+def stress_load(mesh: TetMesh, tag: str, stress_mpa: np.ndarray, quadrature_order: int | None = None) -> np.ndarray:
+    """Load vector of the tractions t = sigma n of a constant stress tensor sigma (3, 3) MPa on
+    a tag (n the outward normal): the load of the patch test's boundary."""
+    sigma = np.asarray(stress_mpa, dtype=float)
+    if sigma.shape != (3, 3) or not np.allclose(sigma, sigma.T) or not np.all(np.isfinite(sigma)):
+        raise FEInputError("stress_mpa", stress_mpa, "a finite symmetric (3, 3) tensor (MPa)")
+    fq = face_quadrature(mesh, tag, quadrature_order)
+    contrib = np.einsum("kq,qa,kqi->kai", fq.weights, fq.shape, fq.normals @ sigma)
+    return _scatter(mesh, fq.faces, contrib)
+
+
 def body_force_load(mesh: TetMesh, force_density_n_per_mm3: VectorField,
                     quadrature_order: int | None = None) -> np.ndarray:
     """Load vector of a body force density b (N/mm^3, constant (3,) or callable x -> (k, 3))."""

@@ -11,7 +11,7 @@ Public API::
     MeshQualityError
 """
 
-from .assemble import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, FACE_TAGS, TOOTH_FACE_TAGS
+from .assemble import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, FACE_TAGS, TIE_FACE_TAGS, TOOTH_FACE_TAGS
 from .build import DEFAULT_CACHE_DIR, MeshPlan, build_flexspline_mesh, plan_mesh
 from .errors import MeshQualityError
 from .assemble import Extent
@@ -24,4 +24,4 @@ from .vtu import read_mesh_vtu, write_mesh_vtu
 __all__ = ["build_flexspline_mesh", "plan_mesh", "MeshPlan", "write_mesh_vtu", "read_mesh_vtu",
            "face_teeth", "MeshOptions", "ExtentKind", "WidthKind", "Extent", "MeshReport",
            "FACE_TAGS", "MeshQualityError",
-           "DEFAULT_CACHE_DIR", "build_race_mesh", "race_angular_step_rad", "TOOTH_FACE_TAGS", "CUT_FACE_TAGS", "END_FACE_TAGS", "BORE_FACE_TAG"]
+           "DEFAULT_CACHE_DIR", "build_race_mesh", "race_angular_step_rad", "TOOTH_FACE_TAGS", "TIE_FACE_TAGS", "CUT_FACE_TAGS", "END_FACE_TAGS", "BORE_FACE_TAG"]

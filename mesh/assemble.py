@@ -17,10 +17,17 @@ to keep positive volumes and outward normals.
 Half pitch j belongs to tooth k = floor((j + 1) / 2) (centred at
 theta = 2 pi k / Zf): the piece's flank is that tooth's left
 (counter-clockwise) flank for even j and its right flank for odd j.
+
+A graded ring (:func:`graded_zones`) uses two pieces: the fine one for the half pitches
+near the major axes, where the teeth engage, and a coarse one elsewhere. Both are snapped
+onto the same exact outline, so where they meet their cut faces cover the same planar
+region with different triangles; those faces are tagged for a tie constraint instead of
+being merged.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +54,10 @@ CUT_FACE_TAGS = ("cut_theta0", "cut_theta1")
 """The cut planes at the start and end angle of an extent that is not the full ring."""
 TOOTH_FACE_TAGS = ("tip", "flank_left", "flank_right", "root_fillet")
 """The tooth surface: tip, the two flanks and the root fillet (with the root arc)."""
-FACE_TAGS = (BORE_FACE_TAG, *END_FACE_TAGS, *CUT_FACE_TAGS, *TOOTH_FACE_TAGS)
+TIE_FACE_TAGS = ("tie_fine", "tie_coarse")
+"""The two sides of a radial plane where a graded ring's fine and coarse teeth meet (their
+meshes do not match there)."""
+FACE_TAGS = (BORE_FACE_TAG, *END_FACE_TAGS, *CUT_FACE_TAGS, *TOOTH_FACE_TAGS, *TIE_FACE_TAGS)
 """Face tag names; every boundary face carries exactly one of them (the index in this
 tuple is the face_tag code stored in meshes and caches)."""
 TIP, FLANK_LEFT, FLANK_RIGHT, ROOT_FILLET = TOOTH_FACE_TAGS
@@ -127,67 +137,112 @@ def tooth_of_piece(j: np.ndarray | int) -> np.ndarray:
     return (np.asarray(j) + 1) // 2
 
 
-def assemble(piece: Piece, extent: Extent) -> TetMesh:
+def graded_zones(extent: Extent, fine_sector_deg: float | None) -> np.ndarray:
+    """Zone of each half pitch of the extent: 0 fine, 1 coarse.
+
+    The fine zone is centred on each major axis (theta = 0 and pi) and spans n half pitches
+    on each side of it, h = pi / Zf, n the odd number nearest to fine_sector_deg / 2 / h (at
+    least 1), so that the zones meet on space-centre planes, between whole teeth (half pitch j
+    is fine when j mod Zf < n or >= Zf - n); None: every half pitch is fine.
+    """
+    zones = np.zeros(extent.j1 - extent.j0, dtype=np.int64)
+    if fine_sector_deg is None:
+        return zones
+    n = max(1, 2 * int(round((np.radians(fine_sector_deg) / 2.0 / (np.pi / extent.teeth) - 1.0) / 2.0)) + 1)
+    j = np.mod(extent.pieces, extent.teeth)
+    zones[(j >= n) & (j < extent.teeth - n)] = 1
+    return zones
+
+
+def interface_angles_rad(extent: Extent, zones: np.ndarray) -> tuple[float, ...]:
+    """Angles (rad) of the radial planes where the zone changes between neighbouring half
+    pitches (the start of each half pitch whose zone differs from the one before)."""
+    h = np.pi / extent.teeth
+    change = np.flatnonzero(np.diff(zones)) + 1
+    angles = [(extent.j0 + int(q)) * h for q in change]
+    if extent.closed and zones.size and zones[0] != zones[-1]:
+        angles.append(extent.j0 * h)
+    return tuple(angles)
+
+
+def assemble(pieces: Sequence[Piece], extent: Extent, zones: np.ndarray | None = None) -> TetMesh:
     """TetMesh of the extent: merged nodes, face tags, point tags and per-cell data.
 
+    Half pitch q of the extent is a copy of ``pieces[zones[q]]`` (zones from
+    :func:`graded_zones`; None: all copies of ``pieces[0]``). Neighbours of the same zone
+    share their nodes; where the zone changes (a graded ring) the two meshes do not match:
+    the fine side's face there is tagged ``tie_fine``, the coarse side's ``tie_coarse``, for
+    a tie constraint (fe.Constraints.tie) of the fine nodes to the coarse faces.
+
     cell_data: "tooth" (index in [0, Zf)), "tooth_angle_deg" (its centre
-    angle, signed as in the extent), "half_pitch" (j) and "face_tag" (m, 4):
+    angle, signed as in the extent), "half_pitch" (j), "coarse_zone" (1 for the copies of
+    the coarse piece) and "face_tag" (m, 4):
     the index into :data:`FACE_TAGS` of each local face (fe.mesh.TET_FACES
     order) of each element, -1 for interior faces.  The tooth of a boundary
     face is the "tooth" of its element.  point_tags: the nodes of each face tag.
     """
-    n, mc = len(piece.points), len(piece.cells)
-    on = {c: np.unique(piece.faces[piece.face_code == c]) for c in (CUT0, CUT1)}
     js = extent.pieces
-    gid = np.empty((len(js), n), dtype=np.int64)
-    points = np.empty((len(js) * n, 3))
-    cells = np.empty((len(js), mc, 10), dtype=np.int64)
-    face_tag = np.full((len(js), mc, 4), -1, dtype=np.int8)
+    zones = np.zeros(js.size, dtype=np.int64) if zones is None else np.asarray(zones, dtype=np.int64)
+    on = [{c: np.unique(p.faces[p.face_code == c]) for c in (CUT0, CUT1)} for p in pieces]
+    gids, points, cells, face_tag = [], [], [], []
     count = 0
     for q, j in enumerate(js):
-        g = np.full(n, -1, dtype=np.int64)
-        if q > 0:
-            shared = on[CUT1] if j % 2 else on[CUT0]
-            g[shared] = gid[q - 1, shared]
-        if extent.closed and q == len(js) - 1:
-            g[on[CUT0]] = gid[0, on[CUT0]]
+        zone = int(zones[q])
+        piece, odd = pieces[zone], bool(j % 2)
+        start, end = (CUT1, CUT0) if odd else (CUT0, CUT1)       # local faces toward j - 1 and j + 1
+        before = zones[q - 1] if q > 0 or extent.closed else None
+        after = zones[q + 1] if q < js.size - 1 else (zones[0] if extent.closed else None)
+        g = np.full(len(piece.points), -1, dtype=np.int64)
+        if q > 0 and before == zone:
+            g[on[zone][start]] = gids[q - 1][on[zone][start]]
+        if extent.closed and q == js.size - 1 and after == zone:
+            g[on[zone][end]] = gids[0][on[zone][end]]
         new = g < 0
         g[new] = count + np.arange(int(new.sum()))
         count += int(new.sum())
-        gid[q] = g
-        mat, odd = piece_transform(int(j), extent.teeth)
+        gids.append(g)
+        mat, _ = piece_transform(int(j), extent.teeth)
         local = piece.points[new]
-        points[g[new]] = np.column_stack([local[:, :2] @ mat.T, local[:, 2]])
-        cells[q] = g[piece.cells[:, MIRROR_CELL] if odd else piece.cells]
+        points.append(np.column_stack([local[:, :2] @ mat.T, local[:, 2]]))
+        cells.append(g[piece.cells[:, MIRROR_CELL] if odd else piece.cells])
+        tags = np.full((len(piece.cells), 4), -1, dtype=np.int8)
         face_local = MIRROR_LOCAL_FACE[piece.face_local] if odd else piece.face_local
-        face_tag[q, piece.face_elem, face_local] = _face_tag_codes(piece.face_code, int(j),
-                                                                   extent, odd)
-    cells_all, face_tag_all = cells.reshape(-1, 10), face_tag.reshape(-1, 4)
+        tags[piece.face_elem, face_local] = _face_tag_codes(
+            piece.face_code, odd, {start: _side_tag(zone, before, CUT_FACE_TAGS[0]),
+                                   end: _side_tag(zone, after, CUT_FACE_TAGS[1])})
+        face_tag.append(tags)
+    cells_all, face_tag_all = np.concatenate(cells), np.concatenate(face_tag)
     face_tags = {}
     for code, name in enumerate(FACE_TAGS):
         elem, loc = np.nonzero(face_tag_all == code)
         if elem.size:
             face_tags[name] = element_faces(cells_all, elem, loc)
-    k = np.repeat(tooth_of_piece(js), mc)
+    per_cell = np.array([len(c) for c in cells])
+    k = np.repeat(tooth_of_piece(js), per_cell)
     cell_data = {"tooth": np.mod(k, extent.teeth),
                  "tooth_angle_deg": np.degrees(2.0 * np.pi * k / extent.teeth),
-                 "half_pitch": np.repeat(js, mc), "face_tag": face_tag_all}
+                 "half_pitch": np.repeat(js, per_cell), "coarse_zone": np.repeat(zones, per_cell).astype(np.int8),
+                 "face_tag": face_tag_all}
     point_tags = {t: np.unique(f) for t, f in face_tags.items()}
-    return TetMesh(points[:count], cells_all, face_tags, point_tags, cell_data)
+    return TetMesh(np.concatenate(points), cells_all, face_tags, point_tags, cell_data)
 
 
-def _face_tag_codes(code: np.ndarray, j: int, extent: Extent, odd: bool) -> np.ndarray:
-    """FACE_TAGS index per piece face for half pitch j (-1: shared with a neighbour)."""
+def _side_tag(zone: int, neighbour: int | None, cut_tag: str) -> str | None:
+    """The tag of a copy's face toward a neighbour: the cut plane's without one, the tie tag of
+    its zone toward a neighbour of the other zone, None (shared, untagged) toward one of its own."""
+    if neighbour is None:
+        return cut_tag
+    return None if neighbour == zone else TIE_FACE_TAGS[zone]
+
+
+def _face_tag_codes(code: np.ndarray, odd: bool, cut_sides: dict[int, str | None]) -> np.ndarray:
+    """FACE_TAGS index per piece face of a copy (-1: shared with a neighbour); `cut_sides`:
+    the tag (or None) of the piece's cut0 and cut1 faces in this copy."""
     names = np.full(len(code), -1, dtype=np.int8)
     for c, tag in _CODE_TAG.items():
         names[code == c] = FACE_TAGS.index(tag)
     names[code == FLANK] = FACE_TAGS.index(FLANK_RIGHT if odd else FLANK_LEFT)
-    if not extent.closed:
-        # the local cut face lying in the extent's start / end plane
-        start = CUT1 if odd else CUT0
-        end = CUT0 if odd else CUT1
-        if j == extent.j0:
-            names[code == start] = FACE_TAGS.index(CUT_FACE_TAGS[0])
-        if j == extent.j1 - 1:
-            names[code == end] = FACE_TAGS.index(CUT_FACE_TAGS[1])
+    for c, tag in cut_sides.items():
+        if tag is not None:
+            names[code == c] = FACE_TAGS.index(tag)
     return names

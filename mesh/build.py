@@ -30,7 +30,7 @@ from fe.mesh import TetMesh
 from gear.profile import FlexsplineSection
 
 from . import cache
-from .assemble import Extent, assemble
+from .assemble import Extent, assemble, graded_zones, interface_angles_rad
 from .metrics import surface_distances_mm, tooth_and_rim_counts
 from .options import MeshOptions, ResolvedOptions
 from .outline import HalfPitchOutline, build_outline
@@ -43,6 +43,10 @@ DEFAULT_CACHE_DIR = Path("results") / ".cache"
 TETS_PER_SIZE_CUBE = 9.7
 """Tetrahedra per h^3 of volume (h the local target edge): 9.4-10.0 on the seed's half-pitch
 pieces at 0.06 / 0.15 mm, 0.04 / 0.1 mm and the full 5 mm face width (mesh/README.md)."""
+SLAB_SIZE_FRACTION = 0.7
+"""pytetwild's elements in a slice stay below about this fraction of its thickness whatever the
+target size (a coarse piece of 0.15-0.2 mm in a 0.15 mm slice has 3.6-5 times the elements of
+the target): the estimate uses min(h, fraction * width)."""
 NODES_PER_ELEMENT = 1.65
 """P2 nodes per element of an assembled extent (201 344 / 122 230 on the seed quarter ring)."""
 BYTES_PER_ELEMENT = 2.0e3
@@ -67,6 +71,12 @@ class MeshEstimate:
     memory_gb: float
     time_s: float
 
+    def plus(self, other: "MeshEstimate") -> "MeshEstimate":
+        """The estimate of two meshes together (of the larger piece)."""
+        return MeshEstimate(piece_elements=max(self.piece_elements, other.piece_elements),
+                            elements=self.elements + other.elements, dofs=self.dofs + other.dofs,
+                            memory_gb=self.memory_gb + other.memory_gb, time_s=self.time_s + other.time_s)
+
     def describe(self) -> str:
         """One line: elements, piece, DOF, memory and time."""
         duration = f"{self.time_s:.2g} s" if self.time_s < 120.0 else f"{self.time_s / 60.0:.0f} min"
@@ -79,9 +89,11 @@ def estimate_mesh(outline: HalfPitchOutline, options: ResolvedOptions, half_pitc
 
     Tetrahedra = `TETS_PER_SIZE_CUBE` * width * integral of dA / h^3 over the half-pitch
     section, with h = size_tooth above the root circle (tooth area = outline area minus the
-    rim's annular sector) and the radial ramp of `mesh.tetwild.sizing_grid` in the rim.
+    rim's annular sector) and the radial ramp of `mesh.tetwild.sizing_grid` in the rim, both
+    capped at `SLAB_SIZE_FRACTION` * width.
     """
-    ht, hr = options.size_tooth_mm, options.size_rim_mm
+    cap = SLAB_SIZE_FRACTION * options.width_mm
+    ht, hr = min(options.size_tooth_mm, cap), min(options.size_rim_mm, cap)
     r = np.linspace(outline.r_bore_mm, outline.r_root_mm, 65)
     h = hr + (ht - hr) * (r - outline.r_bore_mm) / (outline.r_root_mm - outline.r_bore_mm)
     rim_area = 0.5 * outline.half_pitch_rad * (outline.r_root_mm**2 - outline.r_bore_mm**2)
@@ -119,6 +131,17 @@ class MeshPlan:
     piece_key: str
     mesh_key: str
     estimate: MeshEstimate
+    zones: np.ndarray
+    coarse_piece_key: str | None = None
+
+    @property
+    def graded(self) -> bool:
+        """Whether some half pitches are copies of the coarse piece."""
+        return bool(np.any(self.zones))
+
+    def piece_options(self, zone: int) -> ResolvedOptions:
+        """The options of the piece of zone 0 (fine) or 1 (coarse)."""
+        return self.options.coarse_piece_options() if zone else self.options
 
 
 def plan_mesh(section: FlexsplineSection, options: MeshOptions, *,
@@ -147,13 +170,19 @@ def plan_mesh(section: FlexsplineSection, options: MeshOptions, *,
         raise InputError("mesh.size_rim_mm", ropts.size_rim_mm,
                          f"<= half the rim thickness, {0.5 * rim:g} mm (>= 2 elements through the rim)")
     extent = Extent.from_options(ropts.extent, ropts.sector_deg, int(section.teeth))
-    estimate = estimate_mesh(outline, ropts, extent.j1 - extent.j0)
+    zones = graded_zones(extent, ropts.fine_sector_deg)
+    coarse = int(np.count_nonzero(zones))
+    estimate = estimate_mesh(outline, ropts, extent.j1 - extent.j0 - coarse)
+    if coarse:
+        estimate = estimate.plus(estimate_mesh(outline, ropts.coarse_piece_options(), coarse))
     _check_size(estimate, ropts)
     geometry = cache.geometry_fingerprint(outline, int(section.teeth))
-    piece_key = cache.cache_key({"geometry": geometry, "options": ropts.piece_options()})
-    mesh_key = cache.cache_key({"piece": piece_key, "j0": extent.j0, "j1": extent.j1,
-                                "closed": extent.closed})
-    return MeshPlan(name, outline, ropts, extent, piece_key, mesh_key, estimate)
+    keys = [cache.cache_key({"geometry": geometry, "options": o.piece_options()})
+            for o in (ropts, ropts.coarse_piece_options())]
+    mesh_key = cache.cache_key({"piece": keys[0], "j0": extent.j0, "j1": extent.j1, "closed": extent.closed}
+                               | ({"coarse_piece": keys[1], "zones": zones.tolist()} if coarse else {}))
+    return MeshPlan(name, outline, ropts, extent, keys[0], mesh_key, estimate, zones,
+                    keys[1] if coarse else None)
 
 
 def build_flexspline_mesh(section: FlexsplineSection, options: MeshOptions, *,
@@ -196,12 +225,14 @@ def build_flexspline_mesh(section: FlexsplineSection, options: MeshOptions, *,
             return cache.mesh_from_arrays(hit), report
 
     log.say(f"estimated mesh: {plan.estimate.describe()}")
-    piece, piece_cached = _piece(plan, root, log)
-    with log.step(f"assembling {plan.extent.j1 - plan.extent.j0} half pitches"):
-        mesh = assemble(piece, plan.extent)
+    built = [_piece(plan, zone, root, log) for zone in range(1 + plan.graded)]
+    pieces = [piece for piece, _ in built]
+    with log.step(f"assembling {plan.extent.j1 - plan.extent.j0} half pitches"
+                  + (f" ({int(plan.zones.sum())} coarse)" if plan.graded else "")):
+        mesh = assemble(pieces, plan.extent, plan.zones)
     with log.step("measuring quality and accuracy"):
-        report = _measure(plan, mesh, piece)
-    report.piece_cached = piece_cached
+        report = _measure(plan, mesh, pieces)
+    report.piece_cached = all(cached for _, cached in built)
     report.meshing_s = time.perf_counter() - t_start
     if mesh_path is not None:
         arrays = cache.mesh_to_arrays(mesh)
@@ -224,16 +255,19 @@ def _cached_report(arrays: dict[str, np.ndarray], plan: MeshPlan) -> MeshReport 
         return None
 
 
-def _piece(plan: MeshPlan, root: Path | None, log: Progress) -> tuple[Piece, bool]:
-    """The half-pitch piece and whether it came from the cache (else it is cached now)."""
-    path = None if root is None else root / f"piece-{plan.piece_key[:32]}.npz"
+def _piece(plan: MeshPlan, zone: int, root: Path | None, log: Progress) -> tuple[Piece, bool]:
+    """The half-pitch piece of zone 0 (fine) or 1 (coarse) and whether it came from the cache
+    (else it is cached now)."""
+    key = plan.coarse_piece_key if zone else plan.piece_key
+    which = ("coarse " if zone else "") + "half-pitch piece"
+    path = None if root is None else root / f"piece-{key[:32]}.npz"
     if path is not None:
         hit = cache.load_arrays(path, required=[f.name for f in dataclasses.fields(Piece)])
         if hit is not None:
-            log.say("half-pitch piece loaded from cache")
+            log.say(f"{which} loaded from cache")
             return Piece.from_arrays(hit), True
-    ropts = plan.options
-    with log.step(f"tetrahedralising the half-pitch piece with pytetwild "
+    ropts = plan.piece_options(zone)
+    with log.step(f"tetrahedralising the {which} with pytetwild "
                   f"(tooth {ropts.size_tooth_mm:g} mm, rim {ropts.size_rim_mm:g} mm)"):
         piece = build_piece(plan.outline, ropts)
     if path is not None:
@@ -241,13 +275,14 @@ def _piece(plan: MeshPlan, root: Path | None, log: Progress) -> tuple[Piece, boo
     return piece, False
 
 
-def _measure(plan: MeshPlan, mesh: TetMesh, piece: Piece) -> MeshReport:
-    """Quality, accuracy and size figures of an assembled mesh."""
+def _measure(plan: MeshPlan, mesh: TetMesh, pieces: list[Piece]) -> MeshReport:
+    """Quality, accuracy and size figures of an assembled mesh (its fine piece first)."""
     outline, ropts, extent = plan.outline, plan.options, plan.extent
+    piece = pieces[0]
     sj = scaled_jacobian(mesh.points, mesh.cells)
     dihedral = dihedral_angles_deg(mesh.points, mesh.cells)
     theta = extent.theta_range_rad
-    dist = surface_distances_mm(mesh, outline, ropts.width_mm, theta)
+    dist = surface_distances_mm(mesh, outline, ropts.width_mm, theta, interface_angles_rad(extent, plan.zones))
     volume = p2_volume(mesh.points, mesh.cells)
     exact = outline.area_mm2() * ropts.width_mm * (extent.j1 - extent.j0)
     across, through = tooth_and_rim_counts(piece.points, piece.cells, outline, ropts.width_mm)
@@ -265,5 +300,9 @@ def _measure(plan: MeshPlan, mesh: TetMesh, piece: Piece) -> MeshReport:
         surface_distance_max_um=1e3 * max(dist.values()),
         surface_distance_um={k: 1e3 * v for k, v in dist.items()},
         volume_mm3=volume, volume_exact_mm3=exact, volume_error_rel=volume / exact - 1.0,
-        tetwild_s=piece.tetwild_s, meshing_s=0.0, cache_key=plan.mesh_key,
-        tags={k: len(v) for k, v in mesh.face_tags.items()})
+        tetwild_s=sum(p.tetwild_s for p in pieces), meshing_s=0.0, cache_key=plan.mesh_key,
+        tags={k: len(v) for k, v in mesh.face_tags.items()},
+        fine_sector_deg=ropts.fine_sector_deg if plan.graded else None,
+        size_coarse_tooth_mm=ropts.size_coarse_tooth_mm if plan.graded else None,
+        coarse_half_pitches=int(plan.zones.sum()),
+        coarse_piece_elements=len(pieces[1].cells) if plan.graded else 0)

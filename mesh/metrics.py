@@ -20,15 +20,17 @@ import numpy as np
 from fe.elements import TET_EDGES
 from fe.mesh import TetMesh
 
-from .assemble import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS
+from .assemble import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, TIE_FACE_TAGS
 from .outline import HalfPitchOutline
 
 TOOTH_KINDS = ("tip", "flank", "fillet", "root")
 
 
 def surface_distances_mm(mesh: TetMesh, outline: HalfPitchOutline, width_mm: float,
-                         theta_range_rad: tuple[float, float]) -> dict[str, float]:
-    """Max distance (mm) of the nodes of each face tag from that tag's exact surface."""
+                         theta_range_rad: tuple[float, float],
+                         interface_angles_rad: tuple[float, ...] = ()) -> dict[str, float]:
+    """Max distance (mm) of the nodes of each face tag from that tag's exact surface; the tie
+    faces of a graded ring from the nearest of its radial interface planes (angles in rad)."""
     out = {}
     h = outline.half_pitch_rad
     for tag, faces in mesh.face_tags.items():
@@ -44,6 +46,9 @@ def surface_distances_mm(mesh: TetMesh, outline: HalfPitchOutline, width_mm: flo
         elif tag in CUT_FACE_TAGS:
             a = theta_range_rad[CUT_FACE_TAGS.index(tag)]
             d = np.abs(-p[:, 0] * np.sin(a) + p[:, 1] * np.cos(a))
+        elif tag in TIE_FACE_TAGS:
+            a = np.asarray(interface_angles_rad)[:, None]
+            d = np.abs(-p[:, 0] * np.sin(a) + p[:, 1] * np.cos(a)).min(axis=0)
         else:
             t = np.mod(theta, 2.0 * h)
             t = np.minimum(t, 2.0 * h - t)

@@ -25,6 +25,11 @@ class MeshReport:
     In :meth:`to_dict`, ``extent`` is the extent kind's string, ``extent_range`` the
     extent's fields (`Extent.to_dict`), ``width`` the width kind's string and
     ``plane_strain`` the property of that name.
+
+    A graded ring (``fine_sector_deg`` not None) has `coarse_half_pitches` copies of a coarse
+    piece (`coarse_piece_elements`, teeth at `size_coarse_tooth_mm`) outside the fine sectors
+    of ``fine_sector_deg`` (total angle) around the major axes; the quality and accuracy
+    figures cover both, the elements across the tooth are the fine piece's.
     """
 
     case: str
@@ -59,6 +64,10 @@ class MeshReport:
     piece_cached: bool = False
     load_s: float = 0.0
     tags: dict[str, int] = field(default_factory=dict)
+    fine_sector_deg: float | None = None
+    size_coarse_tooth_mm: float | None = None
+    coarse_half_pitches: int = 0
+    coarse_piece_elements: int = 0
 
     @property
     def plane_strain(self) -> bool:
@@ -92,7 +101,11 @@ class MeshReport:
             f"mesh of {self.case}: {self.extent.kind}, theta {t0:.3f}..{t1:.3f} deg, "
             f"width {self.width_mm:g} mm, {self.half_pitches} half pitches",
             f"  sizes: tooth {self.size_tooth_mm:g} mm, rim {self.size_rim_mm:g} mm, "
-            f"envelope {self.envelope_um:g} um",
+            f"envelope {self.envelope_um:g} um" + (
+                "" if self.fine_sector_deg is None else
+                f"; graded: {self.fine_sector_deg:g} deg fine around each major axis, "
+                f"{self.coarse_half_pitches} half pitches with teeth at {self.size_coarse_tooth_mm:g} mm "
+                f"({self.coarse_piece_elements} elements per piece)"),
             f"  elements {self.elements} (P2 tetra10), nodes {self.nodes}, "
             f"DOF estimate {self.dof_estimate}; half-pitch piece {self.piece_elements} elements",
             f"  elements across the tooth >= {self.tooth_elements_across:.1f}, "

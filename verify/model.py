@@ -36,6 +36,9 @@ Loading, as the case's [verify] wave_generator says:
   balls and bore contact cannot hold its rotation, which in the real bearing friction with
   the bore does (the holding torque is tiny); the race mesh turns with the cage, so the model
   is rebuilt and factored at each angle.
+A graded ring (mesh.assemble.graded_zones: fine teeth around the major axes, coarse ones
+elsewhere) ties the fine side's nodes of each zone interface to the coarse side's faces
+by the mortar projection (`fe.Constraints.mortar_tie`; it passes the patch test).
 - "rigid_cam": the deformed bore contour of the rigid kinematics (gear.contours.deformed_bore)
   is a rigid cam in frictionless contact with the bore;
 - "winkler": that cam carrying a Winkler layer of [verify] bearing_modulus_mpa_per_mm;
@@ -71,8 +74,9 @@ from gear.contours import bore_displacement, circular_spline_foot, circular_spli
 from gear.errors import InputError
 from gear.gap import MeshingPair
 from gear.kinematics import circular_spline_rotation_rad
-from mesh import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, TOOTH_FACE_TAGS, ExtentKind, build_race_mesh, \
+from mesh import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, TIE_FACE_TAGS, TOOTH_FACE_TAGS, ExtentKind, build_race_mesh, \
     race_angular_step_rad
+from mesh.topology import locate_faces
 
 from .settings import VerifySettings, WaveGeneratorModel
 
@@ -231,9 +235,12 @@ def wave_generator_obstacle(pair: MeshingPair, wg_angle_rad: float = 0.0) -> Obs
 def rotation_nodes(mesh: fe.TetMesh, count: int = ROTATION_NODES, surface: str = BORE_FACE_TAG,
                    end: str = END_FACE_TAGS[0], cuts: tuple[str, ...] = CUT_FACE_TAGS) -> np.ndarray:
     """Up to `count` nodes of the face `surface` (the bore) on the end face `end`, evenly
-    spread in angle, off the `cuts`."""
+    spread in angle, off the `cuts` and off a graded ring's tied faces (whose DOFs the mortar
+    tie claims)."""
     nodes = np.intersect1d(mesh.tag_nodes(surface), mesh.tag_nodes(end))
-    nodes = np.setdiff1d(nodes, np.concatenate([mesh.tag_nodes(t) for t in cuts]))
+    prefix = surface[:surface.rfind("/") + 1]
+    off = [*cuts, *(t for t in _prefixed(prefix, TIE_FACE_TAGS) if t in mesh.face_tags)]
+    nodes = np.setdiff1d(nodes, np.concatenate([mesh.tag_nodes(t) for t in off]))
     theta = np.arctan2(mesh.points[nodes, 1], mesh.points[nodes, 0])
     nodes = nodes[np.argsort(theta)]
     return nodes[np.unique(np.linspace(0, nodes.size - 1, min(count, nodes.size)).round().astype(int))]
@@ -268,6 +275,9 @@ def build_constraints(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySetti
     prefix = f"{FLEXSPLINE_BODY}/" if bearing else ""
     _hold_body(constraints, _prefixed(prefix, END_FACE_TAGS), _prefixed(prefix, CUT_FACE_TAGS),
                prefix + BORE_FACE_TAG, extent, plane_strain)
+    fine, coarse = _prefixed(prefix, TIE_FACE_TAGS)
+    if fine in mesh.face_tags:         # a graded ring; after the end faces, which keep their own DOFs
+        constraints.mortar_tie(fine, coarse)
     if bearing:
         _hold_body(constraints, RACE_TAGS["ends"], RACE_TAGS["cuts"], RACE_TAGS["outer"], extent, plane_strain)
     if settings.wave_generator is WaveGeneratorModel.PRESCRIBED:
@@ -292,8 +302,14 @@ def raceway_obstacle(pair: MeshingPair, spec: BearingSpec, wg_angle_rad: float =
 
 
 def _face_size_mm(mesh: fe.TetMesh, tag: str) -> float:
-    """Median corner-edge length of the faces of a tag (mm)."""
-    p = mesh.points[mesh.faces(tag)[:, :3]]
+    """Median corner-edge length of the faces of a tag (mm); on a graded ring of those in its
+    fine zone (the coarse piece's bore faces differ in size from the fine one's either way)."""
+    faces = mesh.faces(tag)
+    zone = mesh.cell_data.get("coarse_zone")
+    if zone is not None and np.any(zone == 0):
+        owner, _ = locate_faces(mesh.cells, faces)
+        faces = faces[zone[owner] == 0]
+    p = mesh.points[faces[:, :3]]
     return float(np.median(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
 
 

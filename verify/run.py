@@ -36,6 +36,7 @@ from mesh import ExtentKind, MeshOptions, MeshReport, build_flexspline_mesh
 from .case import Case
 from .contact_zone import ContactPatch, resolve_patches
 from .fatigue import FatigueResult, fatigue_check
+from .grading import coarse_contact_findings, graded_mesh_options
 from .model import CIRCULAR_SPLINE_STAGE, WAVE_GENERATOR_STAGE, BearingState, FEModel, build_model
 from .settings import VerifySettings
 from .stress_checks import StressSummary, summarize_stress
@@ -135,8 +136,13 @@ def wave_generator_angles_rad(teeth_flexspline: int, count: int) -> np.ndarray:
 
 
 def verification_mesh_options(case: Case, wg_angles: int, mesh_options: MeshOptions | None) -> MeshOptions:
-    """The case's [mesh] options (or `mesh_options`); a half ring when several angles are asked."""
+    """The case's [mesh] options (or `mesh_options`); a half ring when several angles are asked;
+    graded around the engaged teeth (verify.grading) unless they say otherwise."""
     options = case.mesh if mesh_options is None else mesh_options
+    design = case.design
+    gap = gap_analysis(design, case.gap.positions, MeshingPair.from_design(design))
+    options = graded_mesh_options(options, gap, design.teeth_flexspline,
+                                  fatigue=case.settings.material.fatigue_limit_mpa is not None)
     return dataclasses.replace(options, extent=ExtentKind.HALF) if wg_angles > 1 else options
 
 
@@ -203,6 +209,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
                                  else balls.state(alone)))
 
     findings += indentation_findings(pair, states, mesh_report.size_tooth_mm)
+    findings += coarse_contact_findings(_largest_tooth_forces_n(states), coarse_teeth(mesh))
     critical = max(states, key=lambda a: a.summary.max_nodal_mpa)
     with log.step("resolving the contact patches", "contact_patches_s"):
         patches = resolve_patches(mesh, critical.contact.u, critical.stress,
@@ -254,6 +261,24 @@ def indentation_findings(pair: MeshingPair, states: list[AngleState], size_tooth
                     f"faces (tooth {tooth} at {np.degrees(psi):.3f} deg; teeth {teeth}): the contact rows on "
                     f"flexspline faces of {size_tooth_mm:.3f} mm do not hold a rounding of radius {rho:.3f} mm, "
                     "so the forces of these tip contacts are too low (README, limitations)")]
+
+
+def coarse_teeth(mesh: fe.TetMesh) -> set[int]:
+    """The teeth of a graded ring all of whose elements are coarse (mesh cell data)."""
+    zone = mesh.cell_data.get("coarse_zone")
+    if zone is None:
+        return set()
+    tooth = np.asarray(mesh.cell_data["tooth"])
+    return set(np.unique(tooth[zone == 1]).tolist()) - set(np.unique(tooth[zone == 0]).tolist())
+
+
+def _largest_tooth_forces_n(states: list[AngleState]) -> dict[int, float]:
+    """The largest circular-spline contact force of each tooth over the angles (N)."""
+    out: dict[int, float] = {}
+    for state in states:
+        for row in state.teeth:
+            out[row.tooth] = max(out.get(row.tooth, 0.0), row.contact_force_n)
+    return out
 
 
 def flexspline_view(result: ContactResult, n_nodes: int) -> ContactResult:

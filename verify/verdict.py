@@ -58,10 +58,12 @@ def level_mesh_options(options: MeshOptions, module_mm: float, face_width_mm: fl
 
 
 def _divided(options: MeshOptions, module_mm: float, face_width_mm: float, divisor: float) -> MeshOptions:
-    """The options with the tooth and rim element sizes (and a slice's thickness) divided by
-    `divisor`."""
+    """The options with the tooth, coarse-tooth and rim element sizes (and a slice's thickness)
+    divided by `divisor` (a graded ring keeps its fine zone)."""
     resolved = options.resolved(module_mm, face_width_mm)
     changes = {"size_tooth_mm": resolved.size_tooth_mm / divisor, "size_rim_mm": resolved.size_rim_mm / divisor}
+    if options.size_coarse_tooth_mm is not None:
+        changes["size_coarse_tooth_mm"] = options.size_coarse_tooth_mm / divisor
     if options.width is WidthKind.SLICE:
         changes["slice_mm"] = resolved.width_mm / divisor
     return dataclasses.replace(options, **changes)

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .run import AngleState, Verification
+from .run import AngleState, Verification, coarse_teeth
 
 
 SYMMETRY_TEXT = {
@@ -159,6 +159,7 @@ def report_dict(v: Verification) -> dict[str, Any]:
             "bearing_modulus_mpa_per_mm": v.settings.bearing_modulus_mpa_per_mm,
             "elements": v.mesh.n_cells, "nodes": v.mesh.n_nodes, "dof": v.mesh.n_dofs,
             "solver": v.solver,
+            "graded_mesh": _grading_dict(v),
         },
         "contact": first["contact"],
         "wave_generator": wave_generator_dict(v),
@@ -170,6 +171,24 @@ def report_dict(v: Verification) -> dict[str, Any]:
                                     for k in v.angles[0].contact.timings},
     }
     return report
+
+
+def _grading_dict(v: Verification) -> dict | None:
+    """The graded ring's zones (None for a mesh without grading)."""
+    r = v.mesh_report
+    if r.fine_sector_deg is None:
+        return None
+    return {"fine_sector_deg": r.fine_sector_deg, "size_tooth_mm": r.size_tooth_mm,
+            "size_coarse_tooth_mm": r.size_coarse_tooth_mm, "coarse_half_pitches": r.coarse_half_pitches,
+            "coarse_teeth": sorted(coarse_teeth(v.mesh)), "tie": "mortar (fe.Constraints.mortar_tie)"}
+
+
+def _grading_text(grading: dict | None) -> str:
+    if grading is None:
+        return ""
+    return (f"; graded along the ring: teeth within {grading['fine_sector_deg']:.1f} deg around each major axis at "
+            f"{grading['size_tooth_mm']:.4f} mm, {len(grading['coarse_teeth'])} others at "
+            f"{grading['size_coarse_tooth_mm']:.4f} mm, tied by the mortar projection")
 
 
 def _fmt(value: float | None, scale: float = 1.0, digits: int = 2) -> str:
@@ -266,7 +285,8 @@ def format_markdown(report: dict[str, Any]) -> str:
         f"(flexspline frame); {model['symmetry']}; "
         f"{model['width']} ({model['modelled_width_mm']:g} mm of {model['face_width_mm']:g} mm; forces "
         f"scaled to the face width); wave generator: {model['wave_generator_loading']}; "
-        f"{model['elements']:,} quadratic tetrahedra, {model['dof']:,} DOF, solver {model['solver']}.", "",
+        f"{model['elements']:,} quadratic tetrahedra, {model['dof']:,} DOF, solver {model['solver']}"
+        + _grading_text(model["graded_mesh"]) + ".", "",
         "## Elastic check", "",
         "| quantity | value |", "|---|---:|",
         f"| max von Mises, recovered nodal | {report['max_von_mises_mpa']:.1f} MPa |",

@@ -48,12 +48,56 @@ def test_tie_nonmatching_patch_and_bending():
     assert built.dependent_dofs.size == 3 * split.tag_nodes("b/xmin").size
     assert np.max(np.abs(built.expand(lin[built.free_dofs]) - lin)) < 1e-15
     # bending: close to the uncut fine solution
+    assert abs(_tip_ratio(split, "tie") - 1) < 5e-3
+
+
+def _tip_ratio(split, tie: str) -> float:
+    """Tip deflection of the tied cantilever over that of an uncut finer one."""
     whole = fe.primitives.box((4.0, 1.0, 1.0), (10, 3, 3), order=2)
     tip_whole = cantilever(whole, "xmax", "xmin")[whole.tag_nodes("xmax"), 2].mean()
-    u_split = cantilever(split, "b/xmax", "a/xmin", fe.Constraints(split).tie("b/xmin", "a/xmax"))
-    tip_split = u_split[split.tag_nodes("b/xmax"), 2].mean()
-    print(f"non-matching tie tip / uncut tip: {tip_split / tip_whole:.5f}")
-    assert abs(tip_split / tip_whole - 1) < 5e-3
+    u_split = cantilever(split, "b/xmax", "a/xmin", getattr(fe.Constraints(split), tie)("b/xmin", "a/xmax"))
+    ratio = u_split[split.tag_nodes("b/xmax"), 2].mean() / tip_whole
+    print(f"{tie}: tip / uncut tip {ratio:.5f}")
+    return float(ratio)
+
+
+def _patch_test_error(mesh, interface, tie) -> float:
+    """Relative displacement error of the traction patch test (constant stress of a linear
+    field, tractions sigma n on every outer face, three nodes held at the exact values) with
+    the two sides of `interface` tied by `tie` ("tie" or "mortar_tie")."""
+    grad = np.array([[1e-3, 2e-4, 0.0], [-1e-4, -5e-4, 3e-4], [2e-4, 1e-4, 4e-4]])
+    sigma = MAT.stress(0.5 * (grad + grad.T))
+    exact = mesh.points @ grad.T
+    f = sum(fe.stress_load(mesh, tag, sigma) for tag in set(mesh.face_tags) - set(interface))
+    slaves = mesh.tag_nodes(interface[0])
+    held = np.setdiff1d(np.arange(mesh.n_nodes), slaves)[[0, -1, mesh.n_nodes // 3]]
+    cons = getattr(fe.Constraints(mesh).prescribe(held, exact[held]), tie)(*interface)
+    u = fe.LinearSystem(fe.assemble_stiffness(mesh, MAT), cons).solve(f).reshape(-1, 3)
+    return float(np.max(np.abs(u - exact)) / np.max(np.abs(exact)))
+
+
+def test_mortar_tie_passes_the_patch_test_where_the_nodal_tie_does_not():
+    left = fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2)
+    right = shifted(fe.primitives.box((2.0, 1.0, 1.0), (5, 3, 3), order=2), 2.0)
+    split = merge_meshes({"a": left, "b": right})
+    mortar = _patch_test_error(split, ("b/xmin", "a/xmax"), "mortar_tie")
+    nodal = _patch_test_error(split, ("b/xmin", "a/xmax"), "tie")
+    print(f"traction patch test, non-matching interface: mortar {mortar:.1e}, nodal tie {nodal:.1e}")
+    assert mortar < 1e-10 and nodal > 1e-4
+    # bending: as close to the uncut fine solution as the nodal tie
+    assert abs(_tip_ratio(split, "mortar_tie") - 1) < 5e-3
+
+
+def test_mortar_tie_refuses_sides_that_do_not_cover_the_same_region():
+    left = fe.primitives.box((2.0, 1.0, 1.0), (4, 2, 2), order=2)
+    right = shifted(fe.primitives.box((2.0, 0.8, 1.0), (5, 3, 3), order=2), 2.0)
+    split = merge_meshes({"a": left, "b": right})
+    with pytest.raises(fe.FEInputError, match="covering the same region"):
+        fe.Constraints(split).mortar_tie("b/xmin", "a/xmax")
+    bent = merge_meshes({"a": left, "b": shifted(fe.primitives.box((2.0, 1.0, 1.0), (5, 3, 3), order=2), 2.0)})
+    bent.points[bent.tag_nodes("b/xmin")[:1], 0] += 0.01
+    with pytest.raises(fe.FEInputError, match="flat interface|the plane of each part"):
+        fe.Constraints(bent).mortar_tie("b/xmin", "a/xmax")
 
 
 def test_symmetry_inclined_plane():

@@ -14,8 +14,9 @@ from gear.profile import flexspline_section
 from verify.case import read_case
 
 SEED = Path(__file__).resolve().parents[2] / "cases" / "seed_m03_z170.toml"
-SECTOR = {"extent": "sector", "sector_deg": 6.0}
-"""Six half pitches (-3h .. 3h): teeth -1, 0, 1, both flank sides, both cut planes."""
+SECTOR = {"extent": "sector", "sector_deg": 6.0, "fine_sector_deg": 2.2}
+"""Six half pitches (-3h .. 3h): teeth -1, 0, 1, both flank sides, both cut planes; graded:
+the two half pitches of tooth 0 fine, the others coarse (both sides of two zone interfaces)."""
 
 
 @pytest.fixture(scope="session")

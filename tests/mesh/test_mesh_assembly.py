@@ -32,7 +32,7 @@ def test_outline_chain_is_closed(sector):
 
 
 def test_half_ring_cut_faces_pair_cyclically(piece):
-    mesh = assemble(piece, Extent(0, 170, 170, False))
+    mesh = assemble([piece], Extent(0, 170, 170, False))
     p0 = mesh.points[mesh.point_tags["cut_theta0"]]
     p1 = mesh.points[mesh.point_tags["cut_theta1"]]
     rotated = p0 * np.array([-1.0, -1.0, 1.0])  # rotation by pi about z
@@ -41,7 +41,7 @@ def test_half_ring_cut_faces_pair_cyclically(piece):
 
 
 def test_full_ring_is_closed(piece):
-    mesh = assemble(piece, Extent(0, 340, 170, True))
+    mesh = assemble([piece], Extent(0, 340, 170, True))
     assert not {"cut_theta0", "cut_theta1"} & set(mesh.face_tags)
     tagged = sum(len(f) for f in mesh.face_tags.values())
     assert len(boundary_faces(mesh.cells)) == tagged

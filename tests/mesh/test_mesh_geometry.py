@@ -7,6 +7,7 @@ import numpy as np
 from fe.elements import TET_EDGES
 
 from fe.mesh import TET_FACES, boundary_faces
+from mesh.assemble import interface_angles_rad
 from mesh.outline import PATCH_KINDS
 from mesh.quality import corner_volumes6, p2_jacobian_ratio, scaled_jacobian
 
@@ -107,7 +108,8 @@ def test_boundary_nodes_on_exact_surfaces_independent_of_tags(sector):
     exact = [PATCH_KINDS.index(k) for k in ("tip", "flank", "fillet", "root", "bore")]
     d_outline = outline.distances(folded)[:, exact].min(axis=1)  # the inner cut lines excluded
     t0, t1 = plan.extent.theta_range_rad
-    d_cut = np.minimum(*(np.abs(-p[:, 0] * np.sin(a) + p[:, 1] * np.cos(a)) for a in (t0, t1)))
+    planes = (t0, t1, *interface_angles_rad(plan.extent, plan.zones))    # cuts and zone interfaces
+    d_cut = np.min([np.abs(-p[:, 0] * np.sin(a) + p[:, 1] * np.cos(a)) for a in planes], axis=0)
     d_end = np.minimum(np.abs(p[:, 2]), np.abs(p[:, 2] - w))
     distance = np.minimum.reduce([d_outline, d_cut, d_end])
     off = distance > 1e-7                                          # 0.1 um

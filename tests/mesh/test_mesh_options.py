@@ -113,7 +113,7 @@ def test_teeth_overlapping_the_bore(seed_case):
         build_outline(fake)
 
 
-def test_report_carries_the_typed_extent_and_width(sector, seed_section, mesh_cache):
+def test_report_carries_the_typed_extent_and_width(sector, sector_options, seed_section, mesh_cache):
     from mesh import build_flexspline_mesh
 
     _, report, plan = sector
@@ -129,7 +129,7 @@ def test_report_carries_the_typed_extent_and_width(sector, seed_section, mesh_ca
     old = {k: v for k, v in d.items() if k not in ("extent_range", "width", "plane_strain")}
     arrays["report"] = np.array(json.dumps(old))
     np.savez(path, **arrays)
-    again, loaded = build_flexspline_mesh(seed_section, MeshOptions.from_table({"extent": "sector", "sector_deg": 6.0}),
+    again, loaded = build_flexspline_mesh(seed_section, MeshOptions.from_table(sector_options),
                                           name="seed", cache_dir=mesh_cache)
     assert loaded.cached and loaded.extent == plan.extent and loaded.width is WidthKind.SLICE
     assert np.array_equal(again.points, sector[0].points)

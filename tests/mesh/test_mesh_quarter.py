@@ -15,7 +15,7 @@ def test_seed_quarter_ring(seed_case, tmp_path):
     t0 = time.perf_counter()
     mesh, report = build_flexspline_mesh(flexspline_section(seed_case.design), seed_case.mesh, cache_dir=tmp_path)
     assert time.perf_counter() - t0 < 180.0
-    assert report.extent == "quarter" and report.theta_range_deg == (0.0, 90.0)
+    assert report.extent.kind == "quarter" and report.theta_range_deg == (0.0, 90.0)
     assert report.tooth_elements_across >= 3.0 and report.rim_elements_through >= 2.0
     assert report.surface_distance_max_um < 0.1
     assert abs(report.volume_error_rel) < 5e-4

@@ -12,22 +12,27 @@ DATA = Path(__file__).parent / "data"
 
 
 def _seed_cache(out: Path, variant: str = "") -> bool:
-    """Put the shipped half-pitch piece of the small case into the cache, so that CI runs
-    on a known mesh (pytetwild is not reproducible). Used only while its cache key (geometry,
-    mesh options, mesher and pytetwild versions) still matches; otherwise a new piece is made.
-    `variant` picks another shipped mesh of the same key (a suffix of its file name); returns
-    whether a shipped piece was used."""
+    """Put the shipped half-pitch pieces of the small case (the fine one and the coarse one of
+    its graded ring) into the cache, so that CI runs on a known mesh (pytetwild is not
+    reproducible). Used only while their cache keys (geometry, mesh options, mesher and
+    pytetwild versions) still match; otherwise new pieces are made. `variant` picks another
+    shipped fine piece of the same key (a suffix of its file name); returns whether a shipped
+    fine piece was used."""
     from gear.profile import flexspline_section
     from mesh import plan_mesh
     from verify.case import read_case
+    from verify.run import verification_mesh_options
 
     case = read_case(SMALL)
-    key = plan_mesh(flexspline_section(case.design), case.mesh).piece_key[:32]
-    shipped = DATA / f"small_m03_z100-piece-{key}{variant}.npz"
+    plan = plan_mesh(flexspline_section(case.design), verification_mesh_options(case, 1, None))
+    (out / ".cache").mkdir(parents=True, exist_ok=True)
+    coarse = DATA / f"small_m03_z100-piece-{plan.coarse_piece_key[:32]}-coarse.npz"
+    if coarse.exists():
+        shutil.copy(coarse, out / ".cache" / f"piece-{plan.coarse_piece_key[:32]}.npz")
+    shipped = DATA / f"small_m03_z100-piece-{plan.piece_key[:32]}{variant}.npz"
     if not shipped.exists():
         return False
-    (out / ".cache").mkdir(parents=True, exist_ok=True)
-    shutil.copy(shipped, out / ".cache" / f"piece-{key}.npz")
+    shutil.copy(shipped, out / ".cache" / f"piece-{plan.piece_key[:32]}.npz")
     return True
 
 

@@ -28,8 +28,11 @@ def small(tmp_path_factory, seed_cache):
     out = tmp_path_factory.mktemp("indent")
     seed_cache(out)
     case = read_case(SMALL)
-    mesh, _ = build_flexspline_mesh(flexspline_section(case.design), verification_mesh_options(case, 1, None),
-                                    name=case.name, cache_dir=out / ".cache")
+    # every tooth fine: the overlap bound below holds to round-off on the fine piece's faces (the
+    # coarse teeth of the graded ring exceed it by their faces' geometric error, 0.09 um)
+    options = dataclasses.replace(verification_mesh_options(case, 1, None), fine_sector_deg=360.0)
+    mesh, _ = build_flexspline_mesh(flexspline_section(case.design), options, name=case.name,
+                                    cache_dir=out / ".cache")
     return case, MeshingPair.from_design(case.design), mesh
 
 

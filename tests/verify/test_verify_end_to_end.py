@@ -10,7 +10,7 @@ import meshio
 import numpy as np
 import pytest
 
-from gear.case import read_case
+from verify.case import read_case
 from verify.cli import main
 from verify.run import run_verification
 from verify.verify_report import report_dict
@@ -88,7 +88,6 @@ def test_tip_indentation_against_an_independent_distance(small_run):
     finding the report warns of)."""
     import pyvista as pv
 
-    from verify.case import read_case as read_verify_case
     from gear.gap import MeshingPair
     from verify.tip_indentation import rounding_points
 
@@ -98,7 +97,7 @@ def test_tip_indentation_against_an_independent_distance(small_run):
     grid.points = grid.points + grid.point_data["displacement"]
     near = grid.extract_cells(np.flatnonzero(grid.cell_data["tooth"] <= 5))
     surface = near.extract_surface(algorithm="dataset_surface", nonlinear_subdivision=4).triangulate()
-    pair = MeshingPair.from_design(read_verify_case(SMALL).design)
+    pair = MeshingPair.from_design(read_case(SMALL).design)
     xy = rounding_points(pair, 0.0, (0.0, np.radians(3.6 * 4.5)))
     xy = xy[np.arctan2(xy[:, 1], xy[:, 0]) >= 0.0]
     z = np.linspace(grid.points[:, 2].min(), grid.points[:, 2].max(), 5)[1:-1]
