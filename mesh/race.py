@@ -22,6 +22,10 @@ from fe.primitives import cylinder_sector
 #: Fewest angular steps per ball spacing (even, so that the windows of neighbouring balls
 #: share no node).
 MIN_STEPS_PER_BALL = 4
+RADIAL_LAYERS = 2
+"""P2 layers through the race: it works as a thin ring in bending, which two quadratic layers
+represent (the seed race's ovalization under a cos 2 theta pressure moves by 5e-5 from 2 to 7
+layers); its surfaces, not its thickness, follow the bore's mesh size."""
 
 
 def race_angular_step_rad(ball_count: int, radius_mm: float, size_mm: float) -> float:
@@ -35,15 +39,13 @@ def build_race_mesh(r_inner_mm: float, r_outer_mm: float, width_mm: float, theta
                     span_rad: float, step_rad: float, size_mm: float) -> fe.TetMesh:
     """The race sector theta_start .. theta_start + span (rad), z in [0, width] (mm).
 
-    `step_rad` (from `race_angular_step_rad`) must divide the span; radial layers
-    max(2, ceil(t / (2 size))) (P2 with two layers bends within 0.1 % of thin-ring theory),
-    axial divisions ceil(width / size)."""
+    `step_rad` (from `race_angular_step_rad`) must divide the span; `RADIAL_LAYERS` radial
+    layers, axial divisions ceil(width / size)."""
     steps = span_rad / step_rad
     if abs(steps - round(steps)) > 1e-6:
         raise ValueError(f"race: the angular step {step_rad:.6g} rad does not divide the span {span_rad:.6g} rad")
-    layers = max(2, math.ceil((r_outer_mm - r_inner_mm) / (2.0 * size_mm)))
     axial = max(1, math.ceil(width_mm / size_mm - 1e-9))
-    mesh = cylinder_sector(r_inner_mm, r_outer_mm, span_rad, width_mm, (layers, int(round(steps)), axial))
+    mesh = cylinder_sector(r_inner_mm, r_outer_mm, span_rad, width_mm, (RADIAL_LAYERS, int(round(steps)), axial))
     c, s = np.cos(theta_start_rad), np.sin(theta_start_rad)
     mesh.points[:, :2] = mesh.points[:, :2] @ np.array([[c, s], [-s, c]])
     return mesh
