@@ -7,8 +7,9 @@ pitches on each side:
 
     fine_sector_deg = 2 (max{phi : H(phi) < FINE_CLEARANCE_MM} + MARGIN_PITCHES 360 / Z_f).
 
-On the seed (Z_f 170) the FE contact acts on teeth 0-5 (phi <= 12.7 deg, where the rigid
-clearance is negative up to 12.9 deg); the rule gives 2 (21.3 + 4.2) = 51 deg. A tooth in
+On the seed (Z_f 170) the rigid clearance is negative up to 12.9 deg and the FE contact has
+reached tooth 5 (12.7 deg) at most (teeth 0-3 on the bearing); the rule gives
+2 (21.3 + 4.2) = 51 deg. A tooth in
 contact outside the fine zone is reported (`coarse_contact_findings`), so a design whose FE
 contact reaches further than its rigid clearance says is not silently meshed coarse there.
 
