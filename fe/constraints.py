@@ -252,12 +252,12 @@ class Constraints:
         """One rule per component: u_s,k = sum_m C_sm u_m,k."""
         rows, cols = np.nonzero(C)
         width = np.bincount(rows, minlength=slaves.size).max()
-        for k in range(3):       # pad each slave's master list to one width (zero coefficients)
+        slot = np.arange(rows.size) - np.searchsorted(rows, rows)      # place in its slave's list
+        c = np.zeros((slaves.size, width))                              # padded with zero coefficients
+        c[rows, slot] = C[rows, cols]
+        for k in range(3):
             m = np.zeros((slaves.size, width), dtype=np.int64)
-            c = np.zeros((slaves.size, width))
-            slot = np.arange(rows.size) - np.searchsorted(rows, rows)
             m[rows, slot] = 3 * masters[cols] + k
-            c[rows, slot] = C[rows, cols]
             self._rules.append(("mpc", (3 * slaves + k, m, c)))
 
     def periodic(self, pairs_or_tags, rotation, tol: float | None = None) -> "Constraints":

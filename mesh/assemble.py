@@ -172,7 +172,7 @@ def assemble(pieces: Sequence[Piece], extent: Extent, zones: np.ndarray | None =
     :func:`graded_zones`; None: all copies of ``pieces[0]``). Neighbours of the same zone
     share their nodes; where the zone changes (a graded ring) the two meshes do not match:
     the fine side's face there is tagged ``tie_fine``, the coarse side's ``tie_coarse``, for
-    a tie constraint (fe.Constraints.tie) of the fine nodes to the coarse faces.
+    the mortar tie of the fine side to the coarse one (fe.Constraints.mortar_tie).
 
     cell_data: "tooth" (index in [0, Zf)), "tooth_angle_deg" (its centre
     angle, signed as in the extent), "half_pitch" (j), "coarse_zone" (1 for the copies of
@@ -188,7 +188,8 @@ def assemble(pieces: Sequence[Piece], extent: Extent, zones: np.ndarray | None =
     count = 0
     for q, j in enumerate(js):
         zone = int(zones[q])
-        piece, odd = pieces[zone], bool(j % 2)
+        piece = pieces[zone]
+        mat, odd = piece_transform(int(j), extent.teeth)
         start, end = (CUT1, CUT0) if odd else (CUT0, CUT1)       # local faces toward j - 1 and j + 1
         before = zones[q - 1] if q > 0 or extent.closed else None
         after = zones[q + 1] if q < js.size - 1 else (zones[0] if extent.closed else None)
@@ -201,7 +202,6 @@ def assemble(pieces: Sequence[Piece], extent: Extent, zones: np.ndarray | None =
         g[new] = count + np.arange(int(new.sum()))
         count += int(new.sum())
         gids.append(g)
-        mat, _ = piece_transform(int(j), extent.teeth)
         local = piece.points[new]
         points.append(np.column_stack([local[:, :2] @ mat.T, local[:, 2]]))
         cells.append(g[piece.cells[:, MIRROR_CELL] if odd else piece.cells])
