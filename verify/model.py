@@ -290,8 +290,10 @@ def build_constraints(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySetti
 
 
 def contact_options(settings: VerifySettings) -> ContactOptions:
-    """The contact options of the case's [verify] settings."""
-    return ContactOptions(tol_gap_mm=settings.contact_tolerance_mm, rows=settings.contact_constraint)
+    """The contact options of the case's [verify] settings. Their rows (weighted) are those of
+    the wave generator's pairs; the circular-spline pair sets its own
+    (``contact_constraint``, `build_stages`)."""
+    return ContactOptions(tol_gap_mm=settings.contact_tolerance_mm)
 
 
 def raceway_obstacle(pair: MeshingPair, spec: BearingSpec, wg_angle_rad: float = 0.0) -> Obstacle:
@@ -397,9 +399,9 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
                           SurfacePair(prefix + BORE_FACE_TAG, RACE_TAGS["outer"], name=WAVE_GENERATOR_STAGE))
     circular_spline = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
                                   tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags),
-                                  name=CIRCULAR_SPLINE_STAGE)
+                                  name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint)
     compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
-    squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm, rows=options.rows,
+    squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm,
                              curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,
                              trust_angle_rad=SQUEEZE_TRUST_ANGLE_RAD if compliant else np.inf)
     return (Stage(name=WAVE_GENERATOR_STAGE, pairs=wave_generator, options=options),

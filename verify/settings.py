@@ -16,11 +16,15 @@ unknown keys and out-of-range values raise InputError naming the key. Units: MPa
             solver = "auto" | "pardiso" | "cholmod" | "splu" | "amg-cg"
             contact_tolerance_mm (default 1e-7), obstacle_spacing_mm (polyline spacing of
             the circular-spline obstacle before exact refinement, default 0.005),
-            contact_constraint = "weighted" (default: gaps weighted over the faces around each
-            face corner; robust, but a sharp tip-corner node may sit a few micrometres inside
-            the circular spline on a coarse mesh, which the report shows as the nodal FE gap)
-            or "nodal" (no surface node penetrates; about 1.3x the time, and it diverged on
-            the seed case's squeeze in a trial),
+            contact_constraint: the rows of the circular-spline contact, "nodal" (default: one
+            row on every flexspline surface node, so no node lies inside the circular spline;
+            tests/verify/test_verify_end_to_end.py checks it against the gear's own outline)
+            or "weighted" (mean gaps over the faces around each face corner: fewer rows, but
+            between corners a face, and a sharp tip-corner node, may sit a few micrometres inside
+            the circular spline on a coarse mesh, which the report shows as the nodal FE gap;
+            the small case's tooth forces then differ from CalculiX's by up to 11 %, 2 % with
+            nodal rows). The wave generator's contact (cam or race on the smooth bore) always
+            has weighted rows,
             bearing_modulus_mpa_per_mm (required with "winkler" and only there: the bearing as
             a Winkler layer on the cam, radial pressure = modulus x compression; MPa per mm)
 """
@@ -77,7 +81,7 @@ class VerifyOptions(Section, section="verify"):
     solver: Solver = setting(Solver, Solver.AUTO)
     contact_tolerance_mm: float = setting(float, 1e-7, low=0.0, low_open=True, high=1e-3)
     obstacle_spacing_mm: float = setting(float, 0.005, low=0.0, low_open=True, high=0.1)
-    contact_constraint: RowKind = setting(RowKind, RowKind.WEIGHTED)
+    contact_constraint: RowKind = setting(RowKind, RowKind.NODAL)
     bearing_modulus_mpa_per_mm: float | None = setting(float, optional=True, low=0.0, low_open=True,
                                                        high=1e7)
 

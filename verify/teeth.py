@@ -4,9 +4,10 @@ For each flexspline tooth k of the model (angle phi_k = 2 pi k / Z_f - psi from 
 wave-generator axis at angle psi): the rigid clearance H(phi_k) of the gap model (None beyond the exit angle,
 where the tooth is out of engagement), the FE gap after loading (smallest signed distance
 of the tooth's surface nodes to the circular spline, deformed positions), the smallest
-constraint-row gap (the gap the contact solver enforces: weighted over the faces around a
-face corner by default, so a sharp tip corner node may sit inside by up to about a
-micrometre while its row gap is 0), the contact force on the tooth (N, full face width),
+constraint-row gap (the gap the contact solver enforces: the node's own with the default nodal
+rows; with `contact_constraint = "weighted"` a mean over the faces around a face corner, so a
+sharp tip corner node may sit inside by up to about a micrometre while its row gap is 0), the
+contact force on the tooth (N, full face width),
 the elastic accommodation FE gap - H of an interference, and how deep a circular-spline tip
 rounding reaches into the tooth's deformed faces (`verify.tip_indentation`, 0 when the contact
 is held). Lengths in mm.

@@ -64,6 +64,11 @@ def _tag_tuple(field: str, tags: tuple[str, ...] | str) -> tuple[str, ...]:
     return out
 
 
+def _check_rows(field: str, rows: RowKind | None) -> None:
+    if rows is not None and rows not in tuple(RowKind):
+        raise FEInputError(field, rows, f"None or one of {[k.value for k in RowKind]}")
+
+
 def _origin(field: str, moment_origin) -> tuple[float, float, float]:
     origin = np.asarray(moment_origin, dtype=float).reshape(-1)
     if origin.shape != (3,) or not np.all(np.isfinite(origin)):
@@ -80,7 +85,9 @@ class ContactPair:
     foundation_modulus_mpa_per_mm: None for a rigid obstacle, else a Winkler layer k on it
     (e.g. a bearing): the surface may overlap the obstacle by d where it carries the
     pressure p = k d (MPa = k * mm), i.e. each row a is a `LinearLaw` of stiffness k A_a
-    (consistent with weighted rows; nodal rows lump the layer with their HRZ areas).
+    (consistent with weighted rows; nodal rows lump the layer with their HRZ areas);
+    rows: where this pair's constraints sit (`RowKind`; None: the solve's
+    ``ContactOptions.rows``).
     """
 
     obstacle: Obstacle
@@ -88,10 +95,12 @@ class ContactPair:
     name: str = ""
     moment_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     foundation_modulus_mpa_per_mm: float | None = None
+    rows: RowKind | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.obstacle, Obstacle):
             raise FEInputError("ContactPair.obstacle", self.obstacle, "an fe.contact.Obstacle")
+        _check_rows("ContactPair.rows", self.rows)
         tags = _tag_tuple("ContactPair.tags", self.tags)
         k = self.foundation_modulus_mpa_per_mm
         if k is not None and not (isinstance(k, (int, float)) and np.isfinite(k) and k > 0):
@@ -150,15 +159,17 @@ class SurfacePair:
     (x_s - x_m) . n_m along the master's outward normal, and a row force lambda pushes the
     slave by +lambda n and the master by -lambda n N_b(xi) at the nodes b of the master face
     (node-to-surface; exact for matching meshes, e.g. the contact patch test). name labels
-    the results (forces are those on the slave side); moment_origin as in ContactPair.
+    the results (forces are those on the slave side); moment_origin and rows as in ContactPair.
     """
 
     slave_tags: tuple[str, ...] | str
     master_tags: tuple[str, ...] | str
     name: str = ""
     moment_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rows: RowKind | None = None
 
     def __post_init__(self) -> None:
+        _check_rows("SurfacePair.rows", self.rows)
         slave = _tag_tuple("SurfacePair.slave_tags", self.slave_tags)
         master = _tag_tuple("SurfacePair.master_tags", self.master_tags)
         if set(slave) & set(master):
@@ -286,7 +297,7 @@ def _surface_rows(mesh: TetMesh, pair: ContactPair | SurfacePair, constraint: Ro
 def _discretise(mesh: TetMesh, pair: Pair, constraint: RowKind) -> _PairSurface:
     if isinstance(pair, SpringPair):
         return _spring_rows(pair)
-    surface = _surface_rows(mesh, pair, constraint)
+    surface = _surface_rows(mesh, pair, constraint if pair.rows is None else RowKind(pair.rows))
     if isinstance(pair, SurfacePair):
         surface.master = MasterSurface(mesh, pair.master_tags)
     elif pair.foundation_modulus_mpa_per_mm is not None:
@@ -298,7 +309,8 @@ class ContactSurfaces:
     """All pairs stacked: constraint rows r and surface slots s (pair nodes).
 
     W (n_rows, n_slots) is block diagonal by pair; slot s refers to mesh node slot_node[s]
-    and is evaluated against its pair's obstacle (or master surface). constraint="weighted"
+    and is evaluated against its pair's obstacle (or master surface). `constraint` is the
+    row kind of the pairs that do not set their own (``rows``). constraint="weighted"
     (default): rows on the face corners with the weighted gaps of the module docstring;
     "nodal": one row per surface node (corners and midsides), g_I = d_I, lambda_I the nodal
     force, pressure recovered from M_s p = lambda. "nodal" enforces d >= 0 at every node but

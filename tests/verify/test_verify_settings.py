@@ -32,13 +32,13 @@ def test_seed_settings():
     # the seed runs on its flexible bearing, which is also the default of a case without the key
     assert s.wave_generator is WaveGeneratorModel.BEARING and s.min_yield_margin == 0.5
     assert VerifyOptions.from_table({}).wave_generator is WaveGeneratorModel.BEARING and s.solver is Solver.AUTO
-    assert s.contact_constraint is RowKind.WEIGHTED
+    assert s.contact_constraint is RowKind.NODAL
 
 
 def test_enums_from_their_strings():
-    s = _settings(verify={"wave_generator": "prescribed", "solver": "amg-cg", "contact_constraint": "nodal"})
+    s = _settings(verify={"wave_generator": "prescribed", "solver": "amg-cg", "contact_constraint": "weighted"})
     assert (s.wave_generator, s.solver, s.contact_constraint) == (
-        WaveGeneratorModel.PRESCRIBED, Solver.AMG_CG, RowKind.NODAL)
+        WaveGeneratorModel.PRESCRIBED, Solver.AMG_CG, RowKind.WEIGHTED)
     with pytest.raises(InputError, match="verify.solver"):
         _settings(verify={"solver": "umfpack"})
 
