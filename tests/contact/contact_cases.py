@@ -65,8 +65,9 @@ class HertzOutcome:
 
 
 def run_hertz(h: float, approach: float, fine_length: float, system_out: list | None = None,
-              options: ContactOptions | None = None) -> HertzOutcome:
-    """Solve the case with top displacement -approach (mm); compare with Hertz."""
+              options: ContactOptions | None = None, pair: ContactPair | None = None) -> HertzOutcome:
+    """Solve the case with top displacement -approach (mm); compare with Hertz. `pair`: the
+    cylinder's face "xmax" against the plane y = 0 unless given."""
     mesh = hertz_mesh(h, fine_length)
     K = fe.assemble_stiffness(mesh, MATERIAL)
     cons = (fe.Constraints(mesh).symmetry("ymin").symmetry("zmin").symmetry("zmax")
@@ -74,8 +75,8 @@ def run_hertz(h: float, approach: float, fine_length: float, system_out: list | 
     system = fe.LinearSystem(K, cons)
     if system_out is not None:
         system_out.append(system)
-    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs),
-                           ContactPair(Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), "xmax"), options)
+    pair = ContactPair(Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), "xmax") if pair is None else pair
+    result = solve_contact(mesh, system, np.zeros(mesh.n_dofs), pair, options)
     surface = result.surfaces["xmax"]
     f_y = surface.nodal_forces[:, 1]
     x = mesh.points[:, 0] + result.u[0::3]

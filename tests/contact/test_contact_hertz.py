@@ -1,12 +1,19 @@
 """Plane-strain Hertz contact of a cylinder on a rigid plane, graded P2 meshes."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
+
+import fe
+from fe.contact import ContactOptions, ContactPair, ContactSurfaces, RowKind
+from fe.contact.obstacles import Plane
+
 sys.path.insert(0, str(Path(__file__).parent))
-from contact_cases import run_hertz  # noqa: E402
-from fe.contact import ContactOptions  # noqa: E402
+from contact_cases import hertz_mesh, run_hertz  # noqa: E402
 
 APPROACH = 0.02     # mm; gives a half-width a of about 0.3 mm on R = 10 mm (a/R = 0.03)
 
@@ -35,3 +42,22 @@ def test_hertz_nodal_constraints():
         assert out.result.residuals.max_nodal_penetration <= 1e-8
     assert errors[1][1] < errors[0][1]
     assert errors[-1][0] < 0.02 and errors[-1][1] < 0.01     # finest: a 0.7 %, p0 0.1 %
+
+
+def test_a_pair_sets_its_own_rows():
+    """`ContactPair(rows="nodal")` in a solve whose options keep weighted rows: one row per
+    surface node, the same multipliers as the all-nodal solve; an unknown kind is refused."""
+    mesh = hertz_mesh(0.15, 1.0)
+    pair = ContactPair(Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), "xmax")
+    nodal = dataclasses.replace(pair, rows=RowKind.NODAL)
+    faces = mesh.faces("xmax")
+    assert ContactSurfaces(mesh, pair).n_rows == np.unique(faces[:, :3]).size
+    assert ContactSurfaces(mesh, nodal).n_rows == np.unique(faces).size
+    assert ContactSurfaces(mesh, pair, RowKind.NODAL).n_rows == np.unique(faces).size
+    own = run_hertz(0.15, APPROACH, fine_length=1.0, pair=nodal)
+    everywhere = run_hertz(0.15, APPROACH, fine_length=1.0, options=ContactOptions(rows="nodal"))
+    lam = own.result.surfaces["xmax"].multipliers
+    assert lam.shape == everywhere.result.surfaces["xmax"].multipliers.shape
+    assert np.allclose(lam, everywhere.result.surfaces["xmax"].multipliers, rtol=1e-9, atol=1e-9 * lam.max())
+    with pytest.raises(fe.FEInputError, match="ContactPair.rows"):
+        ContactPair(Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), "xmax", rows="everywhere")
