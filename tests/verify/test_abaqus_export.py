@@ -121,8 +121,12 @@ def test_linear_block_against_ccx(tmp_path):
 @needs_ccx
 @pytest.mark.slow
 def test_small_gear_against_ccx(tmp_path, seed_cache):
-    """The small case, bore prescribed: per-tooth force within 3 %, root-fillet von Mises
-    away from the contact within 5 % (verify.crosscheck_command's tolerances)."""
+    """The small case, bore prescribed, with a circular-spline tip rounding its 0.09 mm mesh
+    resolves (0.3 m = 0.09 mm): per-tooth force within 3 %, root-fillet von Mises away from the
+    contact within 5 % (verify.crosscheck_command's tolerances). On the case's own 0.03 mm
+    rounding neither code resolves the tip contact and each answers with its own enforcement:
+    CalculiX's penalty surface-to-surface contact lets the rounding sink into the faces, our nodal
+    rows hold the nodes (tooth 0: 4901 against 5606 N; our weighted rows: 5219 N)."""
     from verify.case import read_case
     from verify.crosscheck_command import compare, failures, output_sets
     from verify.export_command import tooth_groups
@@ -130,7 +134,8 @@ def test_small_gear_against_ccx(tmp_path, seed_cache):
     from verify.run import run_verification
 
     case_file = tmp_path / "small_prescribed.toml"
-    case_file.write_text(SMALL.read_text() + '\n[verify]\nwave_generator = "prescribed"\n')
+    text = SMALL.read_text().replace("[gear.circular_spline]\n", "[gear.circular_spline]\ntip_rounding_coef = 0.3\n")
+    case_file.write_text(text + '\n[verify]\nwave_generator = "prescribed"\n')
     seed_cache(tmp_path)
     v = run_verification(read_case(case_file), cache_dir=tmp_path / ".cache")
     model = build_model(v.pair, v.mesh, v.settings, v.extent, 0.0, v.mesh_report.plane_strain)
