@@ -152,9 +152,9 @@ def test_no_flexspline_node_inside_the_circular_spline(small_run):
     to_arc = cKDTree(arcs).query(xy)[0]
     at_rounding = to_arc <= np.abs(distance) + 1e-3
     depth = -distance[near & ~at_rounding]
+    assert depth.size > 50 and (depth > -1e-3).any()          # nodes in contact (within 1 um) are checked
     print(f"{near.sum()} nodes within 10 um, {at_rounding[near].sum()} at roundings; deepest elsewhere "
           f"{depth.max() * 1e3:.4f} um")
-    assert (near & ~at_rounding).sum() > 50 and (distance[near & ~at_rounding] < 1e-3).any()
     assert depth.max() <= 1e-4
 
 
