@@ -116,6 +116,12 @@ class Verification:
         return self.fatigue is None or self.fatigue.margin >= self.settings.min_fatigue_margin
 
     @property
+    def governing(self) -> StressCheck | None:
+        """The stress check with the smallest yield margin (on value + error): the number that
+        decides the verdict; None without checks (a single level run by itself)."""
+        return min(self.stress_checks, key=lambda c: c.margin, default=None)
+
+    @property
     def yield_passed(self) -> bool:
         """Every mechanism's stress check (verify.verdict) passes; without them (a single
         level run by itself) the recovered nodal maximum's margin decides."""

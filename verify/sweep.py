@@ -130,14 +130,14 @@ def evaluate_candidate(doc: dict, gap_only: bool, cache_dir: str | None, levels:
 
 def _verdict_fields(v, levels: int) -> dict[str, Any]:
     """The row's FE columns: the governing check (smallest margin), forces, the levels."""
-    governing = min(v.stress_checks, key=lambda c: c.margin)
+    governing = v.governing
     error = governing.estimate.error
     state = v.critical
     row = {"levels": sum("failed" not in level for level in v.levels) if v.levels else levels,
            "governing": governing.mechanism + ("" if governing.tooth is None else f" (tooth {governing.tooth})"),
            "governing_von_mises_mpa": governing.estimate.value,
            "governing_error_mpa": None if not np.isfinite(error) else float(error),
-           "max_von_mises_mpa": v.summary.max_nodal_mpa, "yield_margin": governing.margin, "passed": v.passed,
+           "fe_max_von_mises_mpa": v.summary.max_nodal_mpa, "yield_margin": governing.margin, "passed": v.passed,
            "teeth_in_contact_fe": sum(r.in_contact_fe for r in state.teeth),
            "max_tooth_force_n": max(r.contact_force_n for r in state.teeth)}
     if state.bearing is not None:
@@ -170,7 +170,7 @@ def _run_dask(docs: list[dict], gap_only: bool, cache_dir: str | None, address: 
 
 def _table(rows: list[dict], keys: list[str]) -> tuple[list[str], list[list[Any]]]:
     cols = keys + ["h_min_mm", "h_max_mm", "n_negative", "n_positions", "levels", "governing",
-                   "governing_von_mises_mpa", "governing_error_mpa", "max_von_mises_mpa", "yield_margin", "passed",
+                   "governing_von_mises_mpa", "governing_error_mpa", "fe_max_von_mises_mpa", "yield_margin", "passed",
                    "teeth_in_contact_fe", "max_tooth_force_n", "max_ball_load_n", "time_s", "error"]
     cols = [c for c in cols if any(c in r for r in rows)]
     return cols, [[r.get(c, "") for c in cols] for r in rows]
@@ -180,7 +180,7 @@ def _plot(path: Path, rows: list[dict], keys: list[str]) -> None:
     plt = pyplot()
 
     quantities = [("h_min_mm", "H_min [um]", 1e3), ("n_negative", "negative positions", 1.0),
-                  ("max_von_mises_mpa", "max von Mises [MPa]", 1.0), ("yield_margin", "yield margin [-]", 1.0)]
+                  ("governing_von_mises_mpa", "governing von Mises [MPa]", 1.0), ("yield_margin", "yield margin [-]", 1.0)]
     quantities = [q for q in quantities if any(q[0] in r for r in rows)]
     fig, axes = plt.subplots(len(quantities), 1, figsize=(7, 2.4 * len(quantities)), dpi=110, sharex=True)
     axes = np.atleast_1d(axes)

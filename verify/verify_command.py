@@ -26,7 +26,7 @@ from .plots import plot_convergence, plot_contact_forces, plot_gap_comparison, r
 from .run import Verification, run_verification, verification_mesh_options
 from .settings import MaterialData
 from .verdict import DEFAULT_LEVELS, LEVEL_RATIO, MAX_LEVELS, level_mesh_options, verify_with_levels
-from .verify_report import format_markdown, report_dict
+from .verify_report import format_markdown, governing_text, report_dict
 
 WG_ANGLES_MAX = 64
 """The most wave-generator angles of one verification (as `verify.run.wave_generator_angles_rad`)."""
@@ -201,9 +201,11 @@ def run_verify(args: argparse.Namespace) -> int:
         print(json.dumps(report))
     else:
         s = v.summary
-        print(f"{case.name}: max von Mises {s.max_nodal_mpa:.1f} MPa nodal / {s.max_element_mpa:.1f} MPa "
-              f"element ({s.location}, tooth {s.tooth}); yield {v.settings.material.yield_strength_mpa:g} MPa; "
-              f"margin {s.yield_margin:.3f} (required >= {v.settings.min_yield_margin:g})")
+        basis = "on value + error" if report["max_von_mises_error_mpa"] is not None else "(one level, no error bar)"
+        print(f"{case.name}: governing {governing_text(report)}; yield {v.settings.material.yield_strength_mpa:g} "
+              f"MPa; margin {basis} {report['yield_margin']:.3f} (required >= {v.settings.min_yield_margin:g})")
+        print(f"FE field maximum (not resolved at the contact patches): {s.max_nodal_mpa:.1f} MPa nodal / "
+              f"{s.max_element_mpa:.1f} MPa element ({s.location}, tooth {s.tooth})")
         print(f"teeth in contact (FE): {report['teeth_in_contact_fe']}; negative rigid clearance: "
               f"{report['teeth_negative_rigid']}")
         print(f"written: {Path(args.out) / case.name}/report.md, report.json, fe.pvd, ...")

@@ -26,9 +26,9 @@ def _angle_dict(a: AngleState, width_scale: float) -> dict[str, Any]:
     s = a.summary
     return {
         "wave_generator_angle_deg": float(np.degrees(a.wg_angle_rad)),
-        "max_von_mises_mpa": s.max_nodal_mpa, "max_von_mises_element_mpa": s.max_element_mpa,
-        "max_von_mises_location": s.location, "max_von_mises_tooth": s.tooth,
-        "yield_margin": s.yield_margin,
+        "fe_max_von_mises_mpa": s.max_nodal_mpa, "fe_max_von_mises_element_mpa": s.max_element_mpa,
+        "fe_max_von_mises_location": s.location, "fe_max_von_mises_tooth": s.tooth,
+        "fe_yield_margin": s.yield_margin,
         "teeth_in_contact_fe": in_contact, "teeth_negative_rigid": negative,
         "torque_on_flexspline_nmm": a.torque_nmm,
         "per_tooth": [r.to_dict() for r in a.teeth],
@@ -116,10 +116,29 @@ def _wave_generator_lines(block: dict[str, Any]) -> list[str]:
     return out + ["![ball loads](bearing_loads.png)", ""]
 
 
+def _governing_dict(v: Verification) -> dict[str, Any]:
+    """The number that decides the verdict: the governing stress check (smallest margin on
+    value + error), or without checks the FE field's recovered nodal maximum."""
+    g = v.governing
+    if g is None:
+        s = v.summary
+        return {"max_von_mises_mpa": s.max_nodal_mpa, "max_von_mises_error_mpa": None,
+                "max_von_mises_mechanism": "fe_field", "max_von_mises_tooth": s.tooth, "yield_margin": s.yield_margin}
+    error = g.estimate.error
+    return {"max_von_mises_mpa": g.estimate.value, "max_von_mises_error_mpa": float(error) if np.isfinite(error) else None,
+            "max_von_mises_mechanism": g.mechanism, "max_von_mises_tooth": g.tooth,
+            "max_von_mises_location_mm": list(g.x_mm), "yield_margin": g.margin}
+
+
 def report_dict(v: Verification) -> dict[str, Any]:
-    """The report.json contents (units in the key names). The top-level stress values are
-    the maxima over the angles; `per_tooth`, the tooth lists and `contact` are those of the
-    first angle (0), and `angles` holds every angle's values."""
+    """The report.json contents (units in the key names).
+
+    `max_von_mises_mpa`, its error, mechanism, tooth and `yield_margin` are the governing stress
+    check's (the verdict: `stress_checks`, margin on value + error). The `fe_*` values are the
+    FE field's own maxima over the angles (recovered nodal and raw element), which are not
+    resolved at the contact patches (the contact-zone checks resolve them). `per_tooth`, the
+    tooth lists and `contact` are those of the first angle (0), and `angles` holds every
+    angle's values."""
     s = v.summary
     first = _angle_dict(v.angles[0], v.width_scale)
     report = {
@@ -128,17 +147,18 @@ def report_dict(v: Verification) -> dict[str, Any]:
         "stress_checks": [c.to_dict() for c in v.stress_checks],
         "levels": v.levels,
         "contact_patches": [p.to_dict() for p in v.contact_patches],
-        "max_von_mises_mpa": s.max_nodal_mpa,
-        "max_von_mises_element_mpa": max(a.summary.max_element_mpa for a in v.angles),
-        "max_von_mises_location": s.location,
-        "max_von_mises_tooth": s.tooth,
-        "max_von_mises_wave_generator_angle_deg": float(np.degrees(v.critical.wg_angle_rad)),
+        **_governing_dict(v),
         "yield_strength_mpa": v.settings.material.yield_strength_mpa,
-        "yield_margin": s.yield_margin,
-        "yield_margin_element": min(a.summary.yield_margin_element for a in v.angles),
         "min_yield_margin": v.settings.min_yield_margin,
-        "max_von_mises_without_circular_spline_mpa": v.summary_without_circular_spline.max_nodal_mpa,
-        "interference_share_of_max_stress": v.interference_share,
+        "fe_max_von_mises_mpa": s.max_nodal_mpa,
+        "fe_max_von_mises_element_mpa": max(a.summary.max_element_mpa for a in v.angles),
+        "fe_max_von_mises_location": s.location,
+        "fe_max_von_mises_tooth": s.tooth,
+        "fe_max_von_mises_wave_generator_angle_deg": float(np.degrees(v.critical.wg_angle_rad)),
+        "fe_yield_margin": s.yield_margin,
+        "fe_yield_margin_element": min(a.summary.yield_margin_element for a in v.angles),
+        "fe_max_von_mises_without_circular_spline_mpa": v.summary_without_circular_spline.max_nodal_mpa,
+        "fe_interference_share_of_max_stress": v.interference_share,
         "fatigue": None if v.fatigue is None else v.fatigue.to_dict() | {
             "min_fatigue_margin": v.settings.min_fatigue_margin, "passed": v.fatigue_passed},
         "teeth_in_contact_fe": first["teeth_in_contact_fe"],
@@ -191,6 +211,14 @@ def _grading_text(grading: dict | None) -> str:
             f"{grading['size_coarse_tooth_mm']:.4f} mm, tied by the mortar projection")
 
 
+def governing_text(report: dict[str, Any]) -> str:
+    """'contact_zone, tooth 1: 4950 +- 1675 MPa' (no error bar with one level)."""
+    tooth = "" if report["max_von_mises_tooth"] is None else f", tooth {report['max_von_mises_tooth']}"
+    error = report["max_von_mises_error_mpa"]
+    bar = "" if error is None else f" +- {error:.0f}"
+    return f"{report['max_von_mises_mechanism']}{tooth}: {report['max_von_mises_mpa']:.0f}{bar} MPa"
+
+
 def _fmt(value: float | None, scale: float = 1.0, digits: int = 2) -> str:
     return "-" if value is None else f"{value * scale:.{digits}f}"
 
@@ -199,12 +227,12 @@ def _angles_table(report: dict[str, Any]) -> list[str]:
     if len(report["angles"]) == 1:
         return []
     out = ["## Wave-generator angles", "",
-           "| angle [deg] | max von Mises [MPa] | location, tooth | yield margin | teeth in contact (FE) "
+           "| angle [deg] | FE field max von Mises [MPa] | location, tooth | its yield margin | teeth in contact (FE) "
            "| negative rigid | torque by CS / WG / holding [N mm] |", "|---:|---:|---|---:|---|---|---|"]
     for a in report["angles"]:
         t = a["torque_on_flexspline_nmm"]
-        out.append(f"| {a['wave_generator_angle_deg']:.3f} | {a['max_von_mises_mpa']:.1f} | "
-                   f"{a['max_von_mises_location']}, {a['max_von_mises_tooth']} | {a['yield_margin']:.3f} | "
+        out.append(f"| {a['wave_generator_angle_deg']:.3f} | {a['fe_max_von_mises_mpa']:.1f} | "
+                   f"{a['fe_max_von_mises_location']}, {a['fe_max_von_mises_tooth']} | {a['fe_yield_margin']:.3f} | "
                    f"{a['teeth_in_contact_fe']} | {a['teeth_negative_rigid']} | "
                    f"{t.get('circular_spline_nmm', 0.0):.0f} / {t.get('wave_generator_nmm', 0.0):.0f} / "
                    f"{t['holding_nmm']:.0f} |")
@@ -289,16 +317,17 @@ def format_markdown(report: dict[str, Any]) -> str:
         + _grading_text(model["graded_mesh"]) + ".", "",
         "## Elastic check", "",
         "| quantity | value |", "|---|---:|",
-        f"| max von Mises, recovered nodal | {report['max_von_mises_mpa']:.1f} MPa |",
-        f"| max von Mises, raw element | {report['max_von_mises_element_mpa']:.1f} MPa |",
-        f"| location | {report['max_von_mises_location']}, tooth {report['max_von_mises_tooth']} |",
+        f"| governing check (the verdict) | {governing_text(report)} |",
         f"| yield strength | {report['yield_strength_mpa']:.0f} MPa |",
-        f"| yield margin (nodal / element) | {report['yield_margin']:.3f} / {report['yield_margin_element']:.3f} "
-        f"(required >= {report['min_yield_margin']:g}) |",
-        f"| max von Mises without the circular spline | "
-        f"{report['max_von_mises_without_circular_spline_mpa']:.1f} MPa |",
-        f"| share of the maximum caused by the tooth interference | "
-        f"{100 * report['interference_share_of_max_stress']:.1f} % |", "",
+        f"| yield margin {'on value + error' if report['max_von_mises_error_mpa'] is not None else '(one level, no error bar)'}"
+        f" | {report['yield_margin']:.3f} (required >= {report['min_yield_margin']:g}) |",
+        f"| FE field max von Mises, recovered nodal / raw element (not resolved at the contact patches) | "
+        f"{report['fe_max_von_mises_mpa']:.1f} / {report['fe_max_von_mises_element_mpa']:.1f} MPa "
+        f"({report['fe_max_von_mises_location']}, tooth {report['fe_max_von_mises_tooth']}) |",
+        f"| FE field max von Mises without the circular spline | "
+        f"{report['fe_max_von_mises_without_circular_spline_mpa']:.1f} MPa |",
+        f"| share of the FE field maximum caused by the tooth interference | "
+        f"{100 * report['fe_interference_share_of_max_stress']:.1f} % |", "",
     ]
     out += _stress_check_lines(report) + _patch_lines(report["contact_patches"])
     out += _angles_table(report) + _fatigue_lines(report["fatigue"]) + _wave_generator_lines(report["wave_generator"])

@@ -43,7 +43,13 @@ def test_report_contents(small_run):
     assert not any(c["has_error_bar"] for c in report["stress_checks"]) and len(report["levels"]) == 1
     for c in report["stress_checks"]:
         assert c["yield_margin"] == pytest.approx(835.0 / c["von_mises_mpa"] - 1.0)
-    assert report["max_von_mises_element_mpa"] >= report["max_von_mises_mpa"] * 0.9
+    # the headline value is the governing check's (one level: the largest value, no error bar); the
+    # FE field's own maxima stand apart (not resolved at the contact patches)
+    governing = max(report["stress_checks"], key=lambda c: c["von_mises_mpa"])
+    assert report["max_von_mises_mpa"] == governing["von_mises_mpa"] and report["max_von_mises_error_mpa"] is None
+    assert (report["max_von_mises_mechanism"], report["max_von_mises_tooth"]) == (governing["mechanism"],
+                                                                                   governing["tooth"])
+    assert report["fe_max_von_mises_element_mpa"] >= report["fe_max_von_mises_mpa"] * 0.9
     rows = {r["tooth"]: r for r in report["per_tooth"]}
     assert set(rows) == set(range(26))                    # quarter ring of Zf = 100: teeth 0..25
     for r in rows.values():
@@ -72,7 +78,7 @@ def test_report_contents(small_run):
     # raw maximum, 4 GPa at the circular-spline tip's node, is the unresolved contact stress that
     # the contact-zone checks resolve)
     fillet = max(c["von_mises_mpa"] for c in report["stress_checks"] if c["mechanism"] == "root_fillet")
-    assert 0.8 < fillet / report["max_von_mises_without_circular_spline_mpa"] < 1.5
+    assert 0.8 < fillet / report["fe_max_von_mises_without_circular_spline_mpa"] < 1.5
     # the default wave generator is the bearing (sized from the bore here): its ball loads
     wg = report["wave_generator"]
     assert wg["model"] == "bearing" and wg["bearing"]["sized_from_bore"]
@@ -168,7 +174,7 @@ def test_margin_failure_exits_1_and_outputs_are_complete(small_run):
                      "contact_forces.png", "von_mises.png"}
     vtu = meshio.read(folder / "fe_0.vtu")
     assert "tetra10" in vtu.cells_dict
-    assert np.nanmax(vtu.point_data["von_mises"]) == pytest.approx(report["max_von_mises_mpa"], rel=1e-6)
+    assert np.nanmax(vtu.point_data["von_mises"]) == pytest.approx(report["fe_max_von_mises_mpa"], rel=1e-6)
     assert "circular_spline:contact_pressure" in vtu.point_data
     assert "fe_0.vtu" in (folder / "fe.pvd").read_text()
     assert not [p for p in folder.parent.iterdir() if p.name.startswith(".")
@@ -234,7 +240,7 @@ def test_refine_reports_the_change(tmp_path):
     report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
     ref = report["refinement"]
     assert code in (0, 1) and ref["fine_dof"] > report["model"]["dof"]
-    assert ref["max_von_mises_fine_mpa"] == pytest.approx(report["max_von_mises_mpa"] * (1 + ref["max_von_mises_change_rel"]))
+    assert ref["max_von_mises_fine_mpa"] == pytest.approx(report["fe_max_von_mises_mpa"] * (1 + ref["max_von_mises_change_rel"]))
     assert "Discretization uncertainty" in (tmp_path / "small_m03_z100" / "report.md").read_text()
     assert "tip_rounding_unresolved" not in {f["check"] for f in report["findings"]}
 
@@ -282,7 +288,7 @@ def check_angle_series(folder: Path, report: dict) -> None:
     assert report["model"]["extent"] == "half"
     assert [a["wave_generator_angle_deg"] for a in report["angles"]] == pytest.approx([0.0, 1.8])
     assert abs(report["angles"][0]["torque_on_flexspline_nmm"]["holding_nmm"]) < 1e-2     # symmetric at 0
-    assert report["max_von_mises_mpa"] == max(a["max_von_mises_mpa"] for a in report["angles"])
+    assert report["fe_max_von_mises_mpa"] == max(a["fe_max_von_mises_mpa"] for a in report["angles"])
     fatigue = report["fatigue"]
     assert fatigue["samples_per_wave_generator_turn"] == 2 * 100
     assert fatigue["passed"] == (fatigue["fatigue_margin"] >= fatigue["min_fatigue_margin"])
