@@ -123,7 +123,8 @@ def _governing_dict(v: Verification) -> dict[str, Any]:
     if g is None:
         s = v.summary
         return {"max_von_mises_mpa": s.max_nodal_mpa, "max_von_mises_error_mpa": None,
-                "max_von_mises_mechanism": "fe_field", "max_von_mises_tooth": s.tooth, "yield_margin": s.yield_margin}
+                "max_von_mises_mechanism": "fe_field", "max_von_mises_tooth": s.tooth,
+                "max_von_mises_location_mm": None, "yield_margin": s.yield_margin}
     error = g.estimate.error
     return {"max_von_mises_mpa": g.estimate.value, "max_von_mises_error_mpa": float(error) if np.isfinite(error) else None,
             "max_von_mises_mechanism": g.mechanism, "max_von_mises_tooth": g.tooth,
