@@ -64,9 +64,11 @@ def _tag_tuple(field: str, tags: tuple[str, ...] | str) -> tuple[str, ...]:
     return out
 
 
-def _check_rows(field: str, rows: RowKind | None) -> None:
+def _row_kind(field: str, rows: RowKind | str | None) -> RowKind | None:
+    """A pair's own row kind as a RowKind (None: the solve's)."""
     if rows is not None and rows not in tuple(RowKind):
         raise FEInputError(field, rows, f"None or one of {[k.value for k in RowKind]}")
+    return None if rows is None else RowKind(rows)
 
 
 def _origin(field: str, moment_origin) -> tuple[float, float, float]:
@@ -100,7 +102,7 @@ class ContactPair:
     def __post_init__(self) -> None:
         if not isinstance(self.obstacle, Obstacle):
             raise FEInputError("ContactPair.obstacle", self.obstacle, "an fe.contact.Obstacle")
-        _check_rows("ContactPair.rows", self.rows)
+        object.__setattr__(self, "rows", _row_kind("ContactPair.rows", self.rows))
         tags = _tag_tuple("ContactPair.tags", self.tags)
         k = self.foundation_modulus_mpa_per_mm
         if k is not None and not (isinstance(k, (int, float)) and np.isfinite(k) and k > 0):
@@ -169,7 +171,7 @@ class SurfacePair:
     rows: RowKind | None = None
 
     def __post_init__(self) -> None:
-        _check_rows("SurfacePair.rows", self.rows)
+        object.__setattr__(self, "rows", _row_kind("SurfacePair.rows", self.rows))
         slave = _tag_tuple("SurfacePair.slave_tags", self.slave_tags)
         master = _tag_tuple("SurfacePair.master_tags", self.master_tags)
         if set(slave) & set(master):
@@ -297,7 +299,7 @@ def _surface_rows(mesh: TetMesh, pair: ContactPair | SurfacePair, constraint: Ro
 def _discretise(mesh: TetMesh, pair: Pair, constraint: RowKind) -> _PairSurface:
     if isinstance(pair, SpringPair):
         return _spring_rows(pair)
-    surface = _surface_rows(mesh, pair, constraint if pair.rows is None else RowKind(pair.rows))
+    surface = _surface_rows(mesh, pair, constraint if pair.rows is None else pair.rows)
     if isinstance(pair, SurfacePair):
         surface.master = MasterSurface(mesh, pair.master_tags)
     elif pair.foundation_modulus_mpa_per_mm is not None:
