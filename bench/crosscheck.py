@@ -1,14 +1,18 @@
 """CalculiX (ccx) against our solver on the same model, 2 threads each (goal: ours >= 5x faster).
 
-Usage: python bench/crosscheck.py [CASE]   (default: cases/small_m03_z100.toml with the bore
-prescribed, the model of the slow cross-check test). Prints our time (the whole
+Usage: python bench/crosscheck.py [CASE] [--penalty-factor F] [--size-tooth-mm H]
+(default: cases/small_m03_z100.toml with the bore prescribed; H replaces the case's
+``[mesh] size_tooth_mm``, F the deck's penalty factor). Prints our time (the whole
 `run_verification`: mesh from cache, assembly, factorization, both stages, stresses) and
-ccx's wall time (deck already written; both steps), their ratio and the largest per-tooth
-force difference, i.e. the accuracy at which the times are compared.
+ccx's wall time (deck already written; both steps), their ratio, the largest per-tooth
+force difference, i.e. the accuracy at which the times are compared, and how deep each
+code's deformed tooth-face nodes sit inside the circular spline.
 """
 from __future__ import annotations
 
+import argparse
 import os
+import re
 import sys
 import tempfile
 import time
@@ -18,9 +22,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "2")
 
 import numpy as np  # noqa: E402
 
-from verify.abaqus import write_deck  # noqa: E402
+from verify.abaqus import PENALTY_FACTOR, write_deck  # noqa: E402
 from verify.case import read_case  # noqa: E402
-from verify.ccx import ccx_executable, read_dat, run_ccx  # noqa: E402
+from verify.ccx import ccx_executable, read_dat, read_frd, run_ccx  # noqa: E402
 from verify.crosscheck_command import compare, output_sets  # noqa: E402
 from verify.export_command import tooth_groups  # noqa: E402
 from verify.model import build_model  # noqa: E402
@@ -30,16 +34,27 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
+    p.add_argument("case", nargs="?", help="case file (default: the small case, bore prescribed)")
+    p.add_argument("--penalty-factor", type=float, default=PENALTY_FACTOR)
+    p.add_argument("--size-tooth-mm", type=float, default=None)
+    args = p.parse_args(argv)
     if ccx_executable() is None:
         print("bench/crosscheck.py: ccx not on PATH (apt-get install calculix-ccx)")
         return 2
     with tempfile.TemporaryDirectory() as tmp:
-        if argv:
-            case_file = Path(argv[0])
+        if args.case:
+            text = Path(args.case).read_text()
         else:
-            case_file = Path(tmp) / "small_prescribed.toml"
-            case_file.write_text((ROOT / "cases" / "small_m03_z100.toml").read_text()
-                                 + '\n[verify]\nwave_generator = "prescribed"\n')
+            text = ((ROOT / "cases" / "small_m03_z100.toml").read_text()
+                    + '\n[verify]\nwave_generator = "prescribed"\n')
+        if args.size_tooth_mm is not None:
+            text, count = re.subn(r"(?m)^size_tooth_mm\s*=.*$", f"size_tooth_mm = {args.size_tooth_mm}", text)
+            if count != 1:
+                print("bench/crosscheck.py: --size-tooth-mm needs one size_tooth_mm line in the case's [mesh]")
+                return 2
+        case_file = Path(tmp) / (Path(args.case).name if args.case else "small_prescribed.toml")
+        case_file.write_text(text)
         case = read_case(case_file)
         cache = ROOT / "results" / ".cache"
         run_verification(case, cache_dir=cache)                      # warm the mesh cache
@@ -49,15 +64,21 @@ def main(argv: list[str]) -> int:
         model = build_model(v.pair, v.mesh, v.settings, v.extent, 0.0, v.mesh_report.plane_strain)
         nodes, elements = output_sets(v)
         deck = Path(tmp) / f"{case.name}.inp"
-        layout = write_deck(model, deck, groups=tooth_groups(model), print_elements=elements, print_nodes=nodes)
+        layout = write_deck(model, deck, groups=tooth_groups(model), print_elements=elements, print_nodes=nodes,
+                            penalty_factor=args.penalty_factor)
         run = run_ccx(deck, threads=2)
-        rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")))
+        frd = read_frd(deck.with_suffix(".frd"), layout.n_nodes)
+        rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")), frd.disp[max(frd.disp)])
     f_max = max(r.force_ours_n for r in rows)
     worst = max(abs(r.force_ccx_n - r.force_ours_n) / max(r.force_ours_n, 0.1 * f_max) for r in rows)
     print(f"{case.name}: {v.mesh.n_dofs:,} DOF, {len(layout.pairs)} contact pairs")
     print(f"ours {ours_s:.1f} s (contact {v.timings_s.get('contact_s', np.nan):.1f} s), ccx {run.wall_s:.1f} s "
           f"on 2 threads: ratio ccx / ours = {run.wall_s / ours_s:.2f} (goal >= 5)")
-    print(f"largest per-tooth force difference {100.0 * worst:.2f} % (of max(F, 0.1 F_max))")
+    print(f"largest per-tooth force difference {100.0 * worst:.2f} % (of max(F, 0.1 F_max)), penalty "
+          f"{args.penalty_factor:g} E / h")
+    print(f"tooth-face nodes inside the circular spline: ours {max(r.penetration_ours_um for r in rows):.3f} um, "
+          f"ccx {max(r.penetration_ccx_um for r in rows):.3f} um; tip-rounding indentation of the faces: ours "
+          f"{max(r.indentation_ours_um for r in rows):.3f} um, ccx {max(r.indentation_ccx_um for r in rows):.3f} um")
     return 0
 
 

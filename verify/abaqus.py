@@ -26,9 +26,12 @@ What the deck holds (units mm, N, MPa; node i of the mesh is node i + 1, element
   node-to-face variant is not recommended for quadratic faces) with a linear
   pressure-overclosure law: the slope is the Winkler modulus of a pair on a compliant layer
   (then it is the physics) or the penalty stiffness `penalty_mpa_per_mm`, by default
-  PENALTY_FACTOR x E / h with h the median edge of the slave faces: a pressure E delta / h
-  that presses a face into an obstacle by delta then leaves a penetration delta /
-  PENALTY_FACTOR (2 % at the default 50), written in a comment;
+  `penalty_factor` x E / h with h the median edge of the slave faces (PENALTY_FACTOR = 50): a
+  pressure E delta / h that presses a face into an obstacle by delta then leaves a
+  penetration delta / factor (2 % at 50), written in a comment. That holds for a face pressed
+  evenly; at a contact narrower than the faces (a tip rounding) ccx holds its integration
+  points and lets nodes sink deeper whatever the slope (0.1-0.6 um measured at 50 to
+  2000 E / h on the small case), which `swg crosscheck` measures and reports;
 - each `SpringPair` node as a SPRINGA element to a fixed node placed along the obstacle
   normal, with the law's force-deflection table (*SPRING, NONLINEAR; zero force in tension
   and within the clearance);
@@ -287,9 +290,9 @@ def slave_face_size_mm(mesh: TetMesh, tags: tuple[str, ...]) -> float:
     return float(np.median(np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2)))
 
 
-def default_penalty_mpa_per_mm(model: FEModel, tags: tuple[str, ...]) -> float:
-    """PENALTY_FACTOR x E / h (MPa/mm), h the median edge of the faces of `tags`."""
-    return PENALTY_FACTOR * model.material.youngs_modulus_mpa / slave_face_size_mm(model.mesh, tags)
+def default_penalty_mpa_per_mm(model: FEModel, tags: tuple[str, ...], factor: float = PENALTY_FACTOR) -> float:
+    """`factor` x E / h (MPa/mm), h the median edge of the faces of `tags`."""
+    return factor * model.material.youngs_modulus_mpa / slave_face_size_mm(model.mesh, tags)
 
 
 def _model_pairs(model: FEModel) -> list:
@@ -302,7 +305,7 @@ def _model_pairs(model: FEModel) -> list:
 
 def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Mapping[str, np.ndarray] | None = None,
                print_elements: np.ndarray | None = None, print_nodes: np.ndarray | None = None,
-               penalty_mpa_per_mm: float | None = None,
+               penalty_mpa_per_mm: float | None = None, penalty_factor: float = PENALTY_FACTOR,
                chord_tol_mm: float = 2e-5, reach_mm: float = 1.0, z_margin_mm: float | None = None,
                iterations: int = 200, spring_range_mm: float = 0.05) -> DeckLayout:
     """Write `model` as an Abaqus/CalculiX input deck (module docstring).
@@ -324,7 +327,9 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         Body nodes (0-based) whose displacements are printed to the .dat (7 digits; the
         .frd holds 6).
     penalty_mpa_per_mm : float, optional
-        Penalty slope of the rigid contacts (MPa/mm); default PENALTY_FACTOR x E / h.
+        Penalty slope of the rigid contacts (MPa/mm); default `penalty_factor` x E / h.
+    penalty_factor : float
+        The default slope's multiple of E / h (dimensionless, > 0).
     chord_tol_mm : float
         Largest distance (mm) of a rigid outline chord from the exact obstacle surface.
     reach_mm : float
@@ -343,6 +348,8 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
     mesh = model.mesh
     if mesh.order != 2:
         raise InputError("mesh", "4-node tetrahedra", "10-node tetrahedra (C3D10) for the Abaqus export")
+    if not (np.isfinite(penalty_factor) and penalty_factor > 0.0):
+        raise InputError("penalty_factor", penalty_factor, "a finite number > 0")
     groups = dict(groups or {})
     print_elements = np.zeros(0, dtype=np.int64) if print_elements is None else np.asarray(print_elements, np.int64)
     print_nodes = np.zeros(0, dtype=np.int64) if print_nodes is None else np.asarray(print_nodes, np.int64)
@@ -401,8 +408,8 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
             m_el, m_sides = face_owners(mesh, master_faces)
             master = f"M_{label}"
             body_lines += _surface(master, m_el, m_sides)
-            slope = penalty_mpa_per_mm or default_penalty_mpa_per_mm(model, pair.tags)
-            comment = f"penalty slope {slope:.6g} MPa/mm (PENALTY_FACTOR x E / h unless given)"
+            slope = penalty_mpa_per_mm or default_penalty_mpa_per_mm(model, pair.tags, penalty_factor)
+            comment = f"penalty slope {slope:.6g} MPa/mm ({penalty_factor:g} x E / h unless given)"
         else:
             layer = _rigid_layer(pair.obstacle, mesh.points[np.unique(slave_faces), :2], z_range, reach_mm,
                                  chord_tol_mm)
@@ -430,7 +437,7 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
                 slope = float(k)
                 comment = f"Winkler layer modulus {slope:.6g} MPa/mm (the compliant interface itself)"
             else:
-                slope = penalty_mpa_per_mm or default_penalty_mpa_per_mm(model, pair.tags)
+                slope = penalty_mpa_per_mm or default_penalty_mpa_per_mm(model, pair.tags, penalty_factor)
                 h = slave_face_size_mm(mesh, pair.tags)
                 comment = (f"rigid contact, penalty slope {slope:.6g} MPa/mm = {slope * h / E:.3g} E / h "
                            f"(h = {h:.4g} mm): a pressure E delta / h leaves a penetration "

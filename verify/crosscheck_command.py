@@ -11,7 +11,14 @@ symmetry cuts completed by their image, full face width):
   PATCH_CLEARANCE_MM from every node that carries contact force (ours), the maximum per tooth:
   |s_ccx - s_ours| <= STRESS_TOL x max(s_ours, 0.1 max_j s_ours,j). Both at ccx's own
   integration points (our stress evaluated there from our displacement), so like is
-  compared with like.
+  compared with like;
+- how well each code holds the circular spline out, measured on each code's deformed mesh
+  with the same geometry (ccx's displacement from its .frd): the deepest flexspline tooth-face
+  node inside the exact circular-spline outline, and the deepest reach of a circular-spline
+  tip rounding into the deformed faces between the nodes (`verify.tip_indentation`), in um
+  per tooth. A penalty contact that lets the nodes sink deeper than PENETRATION_LIMIT_MM
+  (2 % of the method's -5 um interference) is not the model's contact: a failure that names
+  the penalty factor to raise (``--penalty-factor``).
 Writes crosscheck.json, crosscheck.md, crosscheck.png and the deck with ccx's output files
 into results/<name>/; exit code 1 if a difference is above its tolerance, 2 if ccx is
 missing or fails.
@@ -28,25 +35,29 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from fe.contact import Obstacle
+from fe.mesh import TetMesh
 from fe.stress import strain_at, von_mises
-from mesh import BORE_FACE_TAG
+from mesh import BORE_FACE_TAG, TOOTH_FACE_TAGS
 
 from .abaqus import DeckLayout, face_owners, write_deck
 from .case import read_case
-from .ccx import CCX_C3D10_POINTS, CcxError, DatResults, read_dat, run_ccx
+from .ccx import CCX_C3D10_POINTS, CcxError, DatResults, read_dat, read_frd, run_ccx
 from .exit_codes import EXIT_ERROR, EXIT_MARGIN, EXIT_OK
-from .export_command import tooth_groups
+from .export_command import add_penalty_argument, tooth_groups
 from .model import CIRCULAR_SPLINE_STAGE, FEModel, build_model
 from .output import ResultFolder
 from .pyplot import pyplot
-from .run import Verification, run_verification
+from .run import TIP_INDENTATION_LIMIT_MM, Verification, run_verification
 from .teeth import node_tooth_index, row_forces, tooth_labels
+from .tip_indentation import tip_indentation_mm
 from .verify_command import add_mesh_arguments, cache_dir_of
 
 FORCE_TOL = 0.03
 DISP_TOL = 0.01
 STRESS_TOL = 0.05
 PATCH_CLEARANCE_MM = 0.1
+PENETRATION_LIMIT_MM = TIP_INDENTATION_LIMIT_MM
 TIP_TAG = "tip"
 FILLET_TAG = "root_fillet"
 
@@ -55,7 +66,8 @@ FILLET_TAG = "root_fillet"
 class ToothComparison:
     """One tooth row: forces (N, full face width), largest displacement difference of its
     tip and bore nodes (mm), root-fillet von Mises maxima away from contact (MPa, NaN
-    without such elements)."""
+    without such elements), the deepest tooth-face node inside the circular spline and the
+    deepest tip-rounding indentation of the faces, each code's (um, >= 0)."""
 
     tooth: int
     phi_deg: float
@@ -64,6 +76,10 @@ class ToothComparison:
     disp_diff_mm: float
     fillet_ours_mpa: float
     fillet_ccx_mpa: float
+    penetration_ours_um: float
+    penetration_ccx_um: float
+    indentation_ours_um: float
+    indentation_ccx_um: float
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -73,10 +89,26 @@ def add_crosscheck_arguments(p: argparse.ArgumentParser) -> None:
     add_mesh_arguments(p)
     p.add_argument("--threads", type=int, default=2, help="ccx threads (OMP_NUM_THREADS, default 2)")
     p.add_argument("--json", action="store_true", help="print only crosscheck.json on stdout")
+    add_penalty_argument(p)
 
 
-def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults) -> list[ToothComparison]:
-    """The tooth rows of our run against ccx's last step (module docstring)."""
+def node_penetration_mm(mesh: TetMesh, obstacle: Obstacle, u: np.ndarray) -> dict[int, float]:
+    """Deepest flexspline tooth-face node inside `obstacle` (mm, >= 0) per mesh tooth index, at
+    displacement `u` (n_dofs,) mm of `mesh`: the exact signed distance at the deformed nodes."""
+    nodes = np.unique(np.concatenate([mesh.faces(t).ravel() for t in TOOTH_FACE_TAGS if t in mesh.face_tags]))
+    distance, _ = obstacle.evaluate(mesh.points[nodes] + np.asarray(u).reshape(-1, 3)[nodes])
+    tooth = node_tooth_index(mesh)[nodes]
+    out = {int(k): 0.0 for k in np.unique(np.asarray(mesh.cell_data["tooth"], dtype=np.int64))}
+    for k in out:
+        depth = -distance[tooth == k]
+        out[k] = max(0.0, float(depth.max())) if depth.size else 0.0
+    return out
+
+
+def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults,
+            u_ccx_mm: np.ndarray) -> list[ToothComparison]:
+    """The tooth rows of our run against ccx's last step (module docstring); `u_ccx_mm`
+    (n_nodes, 3) is ccx's displacement of every body node (its .frd)."""
     mesh = model.mesh
     state = v.angles[0]
     step = len(layout.steps)
@@ -109,6 +141,14 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
     vm_ccx = np.array([von_mises(ip[int(e) + 1]).max() if int(e) + 1 in ip else np.nan for e in elements])
     el_tooth = cell_tooth[elements]
 
+    body = v.mesh                                     # the flexspline: the model's first nodes
+    u_ccx_body = np.asarray(u_ccx_mm, dtype=float)[:body.n_nodes].ravel()
+    obstacle = next(p.obstacle for s in model.stages for p in s.pairs if p.name == CIRCULAR_SPLINE_STAGE)
+    held = {"penetration_ours": node_penetration_mm(body, obstacle, state.contact.u),
+            "penetration_ccx": node_penetration_mm(body, obstacle, u_ccx_body),
+            "indentation_ours": tip_indentation_mm(v.pair, body, state.contact.u, state.wg_angle_rad),
+            "indentation_ccx": tip_indentation_mm(v.pair, body, u_ccx_body, state.wg_angle_rad)}
+
     labels_of = {}
     indices = np.unique(cell_tooth)
     for k, label in zip(indices, tooth_labels(indices, teeth_f, state.wg_angle_rad, extent)[0]):
@@ -124,7 +164,8 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
             force_ccx_n=float(np.linalg.norm(rows_ccx[label][1])) * v.width_scale,
             disp_diff_mm=float(node_diff[pick_n].max()) if pick_n.any() else float("nan"),
             fillet_ours_mpa=float(vm_ours[pick_e].max()) if pick_e.any() else float("nan"),
-            fillet_ccx_mpa=float(vm_ccx[pick_e].max()) if pick_e.any() else float("nan")))
+            fillet_ccx_mpa=float(vm_ccx[pick_e].max()) if pick_e.any() else float("nan"),
+            **{f"{key}_um": 1e3 * max(depth[k] for k in members) for key, depth in held.items()}))
     return out
 
 
@@ -141,6 +182,13 @@ def failures(rows: list[ToothComparison], u_scale_mm: float) -> list[str]:
         if np.isfinite(r.fillet_ours_mpa) and not abs(r.fillet_ccx_mpa - r.fillet_ours_mpa) \
                 <= STRESS_TOL * max(r.fillet_ours_mpa, 0.1 * s_max):
             bad.append(f"tooth {r.tooth}: fillet von Mises {r.fillet_ccx_mpa:.4g} MPa (ccx) vs {r.fillet_ours_mpa:.4g}")
+    limit_um = 1e3 * PENETRATION_LIMIT_MM
+    for code, field in (("ccx", "penetration_ccx_um"), ("ours", "penetration_ours_um")):
+        worst = max(rows, key=lambda r: getattr(r, field), default=None)
+        if worst is not None and getattr(worst, field) > limit_um:
+            bad.append(f"{code}: tooth-face nodes {getattr(worst, field):.3g} um inside the circular spline (tooth "
+                       f"{worst.tooth}; limit {limit_um:.3g} um, 2 % of the interference"
+                       + ("): raise --penalty-factor" if code == "ccx" else ")"))
     return bad
 
 
@@ -162,17 +210,22 @@ def format_markdown(name: str, rows: list[ToothComparison], summary: dict, bad: 
     lines = [f"# Cross-check of {name} with CalculiX", "",
              f"ccx {summary['ccx_s']:.1f} s ({summary['threads']} threads) vs ours {summary['ours_s']:.1f} s "
              f"(ratio {summary['ratio']:.2f}); max |u| {summary['u_max_mm'] * 1e3:.2f} um", "",
+             f"Penalty slope of the rigid contacts (ccx): {summary['penalty_factor']:g} E / h.", "",
              "| tooth | phi [deg] | force ours [N] | force ccx [N] | diff [%] | tip/bore du [um] | "
-             "fillet vM ours [MPa] | fillet vM ccx [MPa] | diff [%] |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "fillet vM ours [MPa] | fillet vM ccx [MPa] | diff [%] | nodes inside ours / ccx [um] | "
+             "tip indentation ours / ccx [um] |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         df = 100.0 * (r.force_ccx_n - r.force_ours_n) / r.force_ours_n if r.force_ours_n > 0 else float("nan")
         ds = 100.0 * (r.fillet_ccx_mpa - r.fillet_ours_mpa) / r.fillet_ours_mpa if r.fillet_ours_mpa > 0 else float("nan")
         lines.append(f"| {r.tooth} | {r.phi_deg:.2f} | {r.force_ours_n:.1f} | {r.force_ccx_n:.1f} | {df:.2f} | "
-                     f"{r.disp_diff_mm * 1e3:.3f} | {r.fillet_ours_mpa:.1f} | {r.fillet_ccx_mpa:.1f} | {ds:.2f} |")
+                     f"{r.disp_diff_mm * 1e3:.3f} | {r.fillet_ours_mpa:.1f} | {r.fillet_ccx_mpa:.1f} | {ds:.2f} | "
+                     f"{r.penetration_ours_um:.3f} / {r.penetration_ccx_um:.3f} | "
+                     f"{r.indentation_ours_um:.3f} / {r.indentation_ccx_um:.3f} |")
     lines += ["", f"Tolerances: force {FORCE_TOL:.0%} of max(F, 0.1 F_max), displacement {DISP_TOL:.0%} of max |u|, "
               f"fillet von Mises {STRESS_TOL:.0%} of max(s, 0.1 s_max) (elements farther than "
-              f"{PATCH_CLEARANCE_MM} mm from contact).", "",
+              f"{PATCH_CLEARANCE_MM} mm from contact), tooth-face nodes inside the circular spline "
+              f"{1e3 * PENETRATION_LIMIT_MM:.3g} um (each code's deformed nodes against the exact outline).", "",
               "**PASS**" if not bad else "**FAIL**: " + "; ".join(bad), ""]
     return "\n".join(lines)
 
@@ -205,7 +258,7 @@ def run_crosscheck(args: argparse.Namespace) -> int:
     with ResultFolder(args.out, case.name) as folder:
         deck = folder.path(f"{case.name}.inp")
         layout = write_deck(model, deck, title=f"swg crosscheck {case.name}", groups=tooth_groups(model),
-                            print_elements=elements, print_nodes=nodes)
+                            print_elements=elements, print_nodes=nodes, penalty_factor=args.penalty_factor)
         try:
             run = run_ccx(deck, threads=args.threads)
         except CcxError as err:
@@ -214,13 +267,16 @@ def run_crosscheck(args: argparse.Namespace) -> int:
         for suffix in (".dat", ".frd", ".sta", ".cvg", ".log"):
             if (produced := deck.with_suffix(suffix)).exists():
                 folder.written.append(produced.name)
-        rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")))
+        frd = read_frd(deck.with_suffix(".frd"), layout.n_nodes)
+        rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")), frd.disp[max(frd.disp)])
         u_max = float(np.abs(v.angles[0].contact.u).max())
         bad = failures(rows, u_max)
         summary = {"case": case.name, "ours_s": ours_s, "ccx_s": run.wall_s, "threads": run.threads,
                    "ratio": run.wall_s / ours_s, "u_max_mm": u_max, "penalty_mpa_per_mm": layout.penalty_mpa_per_mm,
+                   "penalty_factor": args.penalty_factor,
                    "tolerances": {"force": FORCE_TOL, "displacement": DISP_TOL, "fillet_von_mises": STRESS_TOL,
-                                  "patch_clearance_mm": PATCH_CLEARANCE_MM},
+                                  "patch_clearance_mm": PATCH_CLEARANCE_MM,
+                                  "penetration_um": 1e3 * PENETRATION_LIMIT_MM},
                    "passed": not bad, "failures": bad, "teeth": [r.to_dict() for r in rows]}
         folder.write_json("crosscheck.json", summary)
         text = format_markdown(case.name, rows, summary, bad)

@@ -17,9 +17,10 @@ from gear.gap import MeshingPair
 from gear.profile import flexspline_section
 from mesh import build_flexspline_mesh
 
-from .abaqus import DeckLayout, write_deck
+from .abaqus import PENALTY_FACTOR, DeckLayout, write_deck
 from .case import Case, read_case
 from .exit_codes import EXIT_OK
+from .gap_command import positive_float
 from .model import CIRCULAR_SPLINE_STAGE, FEModel, build_model
 from .output import ResultFolder
 from .verify_command import add_mesh_arguments, cache_dir_of
@@ -31,6 +32,14 @@ def add_export_arguments(p: argparse.ArgumentParser) -> None:
     add_mesh_arguments(p)
     p.add_argument("--format", choices=FORMATS, default="inp", help="deck format (default inp: Abaqus/CalculiX)")
     p.add_argument("--json", action="store_true", help="print only export.json on stdout")
+    add_penalty_argument(p)
+
+
+def add_penalty_argument(p: argparse.ArgumentParser) -> None:
+    """``--penalty-factor F``: the rigid contacts' penalty slope F x E / h (MPa/mm)."""
+    p.add_argument("--penalty-factor", type=positive_float, default=PENALTY_FACTOR, metavar="F",
+                   help=f"penalty slope of the rigid contacts = F x E / h, h the median tooth-face edge "
+                        f"(default {PENALTY_FACTOR:g})")
 
 
 def case_model(case: Case, cache_dir: Path | None) -> FEModel:
@@ -62,7 +71,7 @@ def run_export(args: argparse.Namespace) -> int:
     deck = f"{case.name}.inp"
     with ResultFolder(args.out, case.name) as folder:
         layout = write_deck(model, folder.path(deck), title=f"swg {case.name}, wave-generator angle 0",
-                            groups=tooth_groups(model))
+                            groups=tooth_groups(model), penalty_factor=args.penalty_factor)
         data = layout_dict(layout, deck)
         folder.write_json("export.json", data)
     if args.json:

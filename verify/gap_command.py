@@ -41,6 +41,14 @@ def finite_float(text: str) -> float:
     return value
 
 
+def positive_float(text: str) -> float:
+    """A finite float argument > 0 (argparse type)."""
+    value = finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a number > 0")
+    return value
+
+
 def float_pair(text: str) -> tuple[float, float]:
     """A ``LOW:HIGH`` argument of two finite floats with LOW < HIGH (argparse type)."""
     parts = text.split(":")

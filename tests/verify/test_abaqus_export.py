@@ -121,28 +121,88 @@ def test_linear_block_against_ccx(tmp_path):
 @needs_ccx
 @pytest.mark.slow
 def test_small_gear_against_ccx(tmp_path, seed_cache):
-    """The small case, bore prescribed, with a circular-spline tip rounding its 0.09 mm mesh
-    resolves (0.3 m = 0.09 mm): per-tooth force within 3 %, root-fillet von Mises away from the
-    contact within 5 % (verify.crosscheck_command's tolerances). On the case's own 0.03 mm
-    rounding neither code resolves the tip contact and each answers with its own enforcement:
-    CalculiX's penalty surface-to-surface contact lets the rounding sink into the faces, our nodal
-    rows hold the nodes (tooth 0: 4901 against 5606 N; our weighted rows: 5219 N)."""
+    """The small case, bore prescribed, circular-spline tip rounding 0.3 m = 0.09 mm, on a tooth
+    mesh of 0.045 mm (half the case's; shipped pieces): per-tooth force within 3 %, root-fillet
+    von Mises away from the contact within 5 % (verify.crosscheck_command's tolerances), and our
+    tooth-face nodes outside the circular spline to the 0.1 um limit.
+
+    The contact at the rounding is narrower than the elements. On the case's 0.09 mm mesh the two
+    codes discretise it differently and part by up to 3.5 % in force (tooth 0) and 34 % in the
+    fillet next to the contact: our nodal rows hold every node and the rounding reaches 1.2 um
+    into the faces between them (converging as h^2); ccx's surface-to-surface penalty contact
+    holds its integration points and lets nodes sink 0.1-0.6 um at any penalty tried (50 to
+    2000 E / h), its forces rising with the penalty by up to 9 %. At 0.045 mm both discretisations
+    have converged to within the tolerances (README, cross-check). ccx's node penetration stays
+    above the 0.1 um rule there too (0.6 um): the cross-check reports it as a failure of the
+    penalty contact, which this test records rather than asserts."""
     from verify.case import read_case
-    from verify.crosscheck_command import compare, failures, output_sets
+    from verify.crosscheck_command import PENETRATION_LIMIT_MM, compare, failures, output_sets
     from verify.export_command import tooth_groups
     from verify.model import build_model
     from verify.run import run_verification
 
     case_file = tmp_path / "small_prescribed.toml"
     text = SMALL.read_text().replace("[gear.circular_spline]\n", "[gear.circular_spline]\ntip_rounding_coef = 0.3\n")
+    text = text.replace("size_tooth_mm = 0.09", "size_tooth_mm = 0.045")
     case_file.write_text(text + '\n[verify]\nwave_generator = "prescribed"\n')
-    seed_cache(tmp_path)
+    seed_cache(tmp_path, case_file=case_file)
     v = run_verification(read_case(case_file), cache_dir=tmp_path / ".cache")
     model = build_model(v.pair, v.mesh, v.settings, v.extent, 0.0, v.mesh_report.plane_strain)
     nodes, elements = output_sets(v)
     deck = tmp_path / "small.inp"
     layout = write_deck(model, deck, groups=tooth_groups(model), print_elements=elements, print_nodes=nodes)
     run_ccx(deck)
-    rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")))
+    frd = read_frd(deck.with_suffix(".frd"), layout.n_nodes)
+    rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")), frd.disp[max(frd.disp)])
     assert max(r.force_ours_n for r in rows) > 1000.0
-    assert failures(rows, float(np.abs(v.angles[0].contact.u).max())) == []
+    assert max(r.penetration_ours_um for r in rows) <= 1e3 * PENETRATION_LIMIT_MM
+    bad = failures(rows, float(np.abs(v.angles[0].contact.u).max()))
+    assert [b for b in bad if not b.startswith("ccx: tooth-face nodes")] == []
+
+def _tooth_block() -> fe.TetMesh:
+    """A 1 mm P2 cube whose x = 1 face is a 'tip' face of tooth 0 (cell data)."""
+    mesh = box((1.0, 1.0, 1.0), (2, 2, 2), order=2)
+    return fe.TetMesh(mesh.points, mesh.cells, face_tags={"tip": mesh.faces("xmax")},
+                      cell_data={"tooth": np.zeros(mesh.n_cells, dtype=np.int64)})
+
+
+def test_node_penetration_against_a_plane():
+    """Deepest tooth-face node behind a rigid plane, from the deformed positions: the face
+    x = 1 moved by u_x = 3 um * y against a plane at x = 1 + 1 um is 2 um inside at y = 1;
+    a displacement that keeps it clear gives 0."""
+    from fe.contact import Plane
+    from verify.crosscheck_command import node_penetration_mm
+
+    mesh = _tooth_block()
+    wall = Plane(point=(1.001, 0.0, 0.0), normal=(-1.0, 0.0, 0.0))      # the body lives at x < 1.001
+    u = np.zeros((mesh.n_nodes, 3))
+    u[:, 0] = 3e-3 * mesh.points[:, 1]
+    assert node_penetration_mm(mesh, wall, u.ravel()) == {0: pytest.approx(2e-3, abs=1e-12)}
+    assert node_penetration_mm(mesh, wall, np.zeros(mesh.n_dofs)) == {0: 0.0}
+
+
+def test_crosscheck_failure_names_the_penalty():
+    """A ccx penetration above 2 % of the interference is a failure that names the option to
+    raise; the same depth within the limit is none."""
+    from verify.crosscheck_command import PENETRATION_LIMIT_MM, ToothComparison, failures
+
+    def row(depth_um: float) -> ToothComparison:
+        return ToothComparison(tooth=0, phi_deg=0.0, force_ours_n=100.0, force_ccx_n=100.0, disp_diff_mm=0.0,
+                               fillet_ours_mpa=500.0, fillet_ccx_mpa=500.0, penetration_ours_um=0.0,
+                               penetration_ccx_um=depth_um, indentation_ours_um=0.0, indentation_ccx_um=0.0)
+
+    limit_um = 1e3 * PENETRATION_LIMIT_MM
+    assert failures([row(0.9 * limit_um)], 1.0) == []
+    bad = failures([row(3.0 * limit_um)], 1.0)
+    assert len(bad) == 1 and "ccx" in bad[0] and "--penalty-factor" in bad[0]
+
+
+def test_deck_penalty_factor_refused(tmp_path):
+    """A penalty factor <= 0 or nan is refused, naming the argument."""
+    from gear.errors import InputError
+
+    model, _ = _block_model()
+    with pytest.raises(InputError, match="penalty_factor"):
+        write_deck(model, tmp_path / "bad.inp", penalty_factor=float("nan"))
+    with pytest.raises(InputError, match="penalty_factor"):
+        write_deck(model, tmp_path / "bad.inp", penalty_factor=0.0)

@@ -168,6 +168,8 @@ def test_out_that_is_a_file_or_not_writable_exits_2(tmp_path, capsys, monkeypatc
     (["verify", "--wg-angle", "2"], "unrecognized arguments: --wg-angle"),
     (["gap", "--full"], "unrecognized arguments: --full"),
     (["sweep", "--vary", "gear.module_mm=0.3:0.3:1", "--workers", "0"], "at least 1"),
+    (["export", "--penalty-factor", "0"], "must be a number > 0"),
+    (["crosscheck", "--penalty-factor", "nan"], "finite"),
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, argv, text):
     code, err = _run(capsys, argv[0], str(SMALL), *argv[1:], "--out", str(tmp_path / "out"))
