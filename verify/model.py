@@ -376,6 +376,13 @@ def ball_springs(pair: MeshingPair, bodies: fe.Bodies, extent: ExtentKind, wg_an
 
 #: The trust region (rad) of the circular-spline stage on a compliant wave generator.
 SQUEEZE_TRUST_ANGLE_RAD = 0.1
+#: Rows of the circular-spline stage get compliance columns once their gap is below this (mm),
+#: instead of the solver's 0.01 mm: each iteration adds the rows that came near, and a column
+#: costs a forward substitution. Measured (same meshes, same results to 7 digits): the seed's
+#: squeeze on the bearing, level 1, 1831 instead of 2438 candidates, 78 against 91 s; the small
+#: case with the bore prescribed, 438 instead of 743, 7.3 against 12.5 s. (The wave generator's
+#: own stage, which probes its rows, gained nothing from it.)
+SQUEEZE_CANDIDATE_GAP_MM = 0.002
 
 
 def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, wg_angle_rad: float,
@@ -416,7 +423,8 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
     compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
     squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm,
                              curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,
-                             trust_angle_rad=SQUEEZE_TRUST_ANGLE_RAD if compliant else np.inf)
+                             trust_angle_rad=SQUEEZE_TRUST_ANGLE_RAD if compliant else np.inf,
+                             candidate_gap_mm=SQUEEZE_CANDIDATE_GAP_MM)
     return (Stage(name=WAVE_GENERATOR_STAGE, pairs=wave_generator, options=options),
             Stage(name=CIRCULAR_SPLINE_STAGE, pairs=(*wave_generator, circular_spline), options=squeeze,
                   start_from=WAVE_GENERATOR_STAGE))
