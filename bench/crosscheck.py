@@ -27,6 +27,7 @@ from verify.case import read_case  # noqa: E402
 from verify.ccx import ccx_executable, read_dat, read_frd, run_ccx  # noqa: E402
 from verify.crosscheck_command import compare, output_sets  # noqa: E402
 from verify.export_command import tooth_groups  # noqa: E402
+from verify.gap_command import positive_float  # noqa: E402
 from verify.model import build_model  # noqa: E402
 from verify.run import run_verification  # noqa: E402
 
@@ -36,8 +37,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     p.add_argument("case", nargs="?", help="case file (default: the small case, bore prescribed)")
-    p.add_argument("--penalty-factor", type=float, default=PENALTY_FACTOR)
-    p.add_argument("--size-tooth-mm", type=float, default=None)
+    p.add_argument("--penalty-factor", type=positive_float, default=PENALTY_FACTOR)
+    p.add_argument("--size-tooth-mm", type=positive_float, default=None)
     args = p.parse_args(argv)
     if ccx_executable() is None:
         print("bench/crosscheck.py: ccx not on PATH (apt-get install calculix-ccx)")

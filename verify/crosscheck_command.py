@@ -146,8 +146,8 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
     obstacle = next(p.obstacle for s in model.stages for p in s.pairs if p.name == CIRCULAR_SPLINE_STAGE)
     held = {"penetration_ours": node_penetration_mm(body, obstacle, state.contact.u),
             "penetration_ccx": node_penetration_mm(body, obstacle, u_ccx_body),
-            "indentation_ours": tip_indentation_mm(v.pair, body, state.contact.u, state.wg_angle_rad),
             "indentation_ccx": tip_indentation_mm(v.pair, body, u_ccx_body, state.wg_angle_rad)}
+    indentation_ours_mm = {r.tooth: r.tip_indentation_mm for r in state.teeth}     # the run's own check
 
     labels_of = {}
     indices = np.unique(cell_tooth)
@@ -165,6 +165,7 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
             disp_diff_mm=float(node_diff[pick_n].max()) if pick_n.any() else float("nan"),
             fillet_ours_mpa=float(vm_ours[pick_e].max()) if pick_e.any() else float("nan"),
             fillet_ccx_mpa=float(vm_ccx[pick_e].max()) if pick_e.any() else float("nan"),
+            indentation_ours_um=1e3 * indentation_ours_mm[label],
             **{f"{key}_um": 1e3 * max(depth[k] for k in members) for key, depth in held.items()}))
     return out
 
