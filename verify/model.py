@@ -47,7 +47,10 @@ With the bearing the mesh is the merge of the flexspline and the race (`fe.Bodie
 "flexspline/<tag>" and "race/<tag>", flexspline nodes first, so that its node numbers are
 those of its own mesh).
 The circular spline is a rigid prismatic obstacle of its exact internal outline (polyline
-with exact refinement of the foot points); every tooth surface of the model may touch it.
+with exact refinement of the foot points); every tooth surface of the model may touch it. Its
+tip roundings, smaller than the tooth faces, also carry rows of their own ([verify]
+rounding_rows, `verify.tip_indentation.rounding_rows`): points held outside the deformed
+flexspline faces, so that no rounding presses into a face between its nodes.
 Stages: the model is solved in named stages, each a contact solve with its own pairs and
 options that starts from the result of another stage (`Stage`, `FEModel.solve_stage`):
 "wave_generator" (the wave generator alone: the reference without the circular spline, and
@@ -80,6 +83,7 @@ from mesh import BORE_FACE_TAG, CUT_FACE_TAGS, END_FACE_TAGS, TIE_FACE_TAGS, TOO
 from mesh.topology import locate_faces
 
 from .settings import VerifySettings, WaveGeneratorModel
+from .tip_indentation import rounding_rows
 
 ROTATION_NODES = 48
 """Bore nodes (spread in angle) that carry the zero-mean-rotation constraint of a half ring."""
@@ -417,9 +421,11 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
                                      PowerLaw(balls.coefficients, 1.5), name=BALLS_PAIR,
                                      clearance_mm=0.5 * spec.radial_clearance_mm),
                           SurfacePair(prefix + BORE_FACE_TAG, RACE_TAGS["outer"], name=WAVE_GENERATOR_STAGE))
+    tooth_tags = tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags)
+    points, area = rounding_rows(pair, mesh, tooth_tags, wg_angle_rad) if settings.rounding_rows else (None, 1.0)
     circular_spline = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
-                                  tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags),
-                                  name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint)
+                                  tooth_tags, name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint,
+                                  obstacle_points_mm=points, obstacle_point_area_mm2=area)
     compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
     squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm,
                              curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,

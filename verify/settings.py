@@ -27,6 +27,12 @@ unknown keys and out-of-range values raise InputError naming the key. Units: MPa
             contact (cam or race on the smooth bore) always has weighted rows,
             bearing_modulus_mpa_per_mm (required with "winkler" and only there: the bearing as
             a Winkler layer on the cam, radial pressure = modulus x compression; MPa per mm),
+            rounding_rows (default true): points on the circular spline's tip roundings are
+            also held outside the deformed flexspline faces (a two-pass contact,
+            `fe.contact.ContactPair.obstacle_points_mm`; verify.tip_indentation), so that a
+            rounding smaller than the faces cannot press into a face between its nodes; false
+            leaves only the node rows (the rounding then reached 0.3-1.2 um into the seed's
+            faces, and the tooth forces moved with where the nodes fell),
             level_start: where the contact stages of each finer mesh level start,
             "previous_level" (default: the previous level's converged contact carried over to
             the finer mesh, `fe.contact.transferred_start`) or "cold" (as level 1 does, from the
@@ -93,6 +99,7 @@ class VerifyOptions(Section, section="verify"):
     contact_tolerance_mm: float = setting(float, 1e-7, low=0.0, low_open=True, high=1e-3)
     obstacle_spacing_mm: float = setting(float, 0.005, low=0.0, low_open=True, high=0.1)
     contact_constraint: RowKind = setting(RowKind, RowKind.NODAL)
+    rounding_rows: bool = setting(bool, True)
     level_start: LevelStart = setting(LevelStart, LevelStart.PREVIOUS_LEVEL)
     bearing_modulus_mpa_per_mm: float | None = setting(float, optional=True, low=0.0, low_open=True,
                                                        high=1e7)

@@ -10,6 +10,11 @@ each arc, at `HEIGHTS` heights through the slice) are projected on the deformed 
 MasterSurface`: the closest point on the curved P2 faces, signed distance d positive outside the
 flexspline); the indentation of a flexspline tooth is max(0, -d) over the points whose foot lies
 on its faces (mm). A resolved contact has no indentation; the rows' tolerance is 1e-7 mm.
+
+`rounding_rows` gives the contact model ([verify] rounding_rows) points on the same arcs,
+`ROW_SPACING_MM` apart along each and at heights half a tooth-face edge apart through the
+model's width (both ends included), to hold outside the faces as contact rows: the check's
+points (other spacing, other heights) then test those rows rather than repeat them.
 """
 from __future__ import annotations
 
@@ -24,21 +29,25 @@ from mesh import TOOTH_FACE_TAGS
 
 POINTS_PER_ROUNDING = 61
 HEIGHTS = 3
+#: Spacing of the contact rows' points along a rounding (mm): the sagitta of a rounding of
+#: radius rho between two of them, ROW_SPACING_MM^2 / (8 rho), is 0.03 um for rho = 0.03 mm.
+ROW_SPACING_MM = 0.0025
 #: Points farther than this outside the flexspline faces (mm) are not near any contact (points
 #: inside count at any depth).
 NEAR_MM = 0.02
 
 
-def rounding_points(pair: MeshingPair, wg_angle_rad: float, theta_range_rad: tuple[float, float]) -> np.ndarray:
+def rounding_points(pair: MeshingPair, wg_angle_rad: float, theta_range_rad: tuple[float, float],
+                    per_rounding: int = POINTS_PER_ROUNDING) -> np.ndarray:
     """Points (k, 2) in mm on the circular-spline tip roundings at polar angles in
     `theta_range_rad` (the mesh's extent: a rounding beyond a symmetry cut belongs to the mirror
-    image, which is not meshed), turned as at wave-generator angle `wg_angle_rad`; none for sharp
-    tips (tip_rounding_coef = 0)."""
+    image, which is not meshed), `per_rounding` evenly along each arc, turned as at
+    wave-generator angle `wg_angle_rad`; none for sharp tips (tip_rounding_coef = 0)."""
     circular = pair.circular
     rounding = circular.tip_rounding
     if rounding is None:
         return np.zeros((0, 2))
-    arc = rounding.evaluate(np.linspace(0.0, 1.0, POINTS_PER_ROUNDING))
+    arc = rounding.evaluate(np.linspace(0.0, 1.0, per_rounding))
     edges = np.vstack([arc, arc * [1.0, -1.0]])              # both sides of space 0 (mirror about x)
     pitch = circular.pitch_angle_rad
     turn = circular_spline_rotation_rad(pair.design, wg_angle_rad)
@@ -71,3 +80,25 @@ def tip_indentation_mm(pair: MeshingPair, mesh: fe.TetMesh, u: np.ndarray, wg_an
         if int(k) in out:
             out[int(k)] = max(out[int(k)], float(d))
     return out
+
+
+def rounding_rows(pair: MeshingPair, mesh: fe.TetMesh, tags: tuple[str, ...], wg_angle_rad: float
+                  ) -> tuple[np.ndarray, float]:
+    """Contact-row points (k, 3) mm on the circular-spline tip roundings over the extent of the
+    faces `tags` of `mesh`, and the share of the rounding surface each stands for (mm^2)."""
+    faces = np.vstack([mesh.faces(t) for t in tags])
+    x = mesh.points[np.unique(faces)]
+    theta = np.arctan2(x[:, 1], x[:, 0])
+    rounding = pair.circular.tip_rounding
+    if rounding is None:
+        return np.zeros((0, 3)), 1.0
+    per_rounding = int(np.ceil(rounding.length_mm / ROW_SPACING_MM)) + 1
+    xy = rounding_points(pair, wg_angle_rad, (float(theta.min()), float(theta.max())), per_rounding)
+    corners = mesh.points[faces[:, :3]]
+    edge = float(np.median(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
+    z0, z1 = float(x[:, 2].min()), float(x[:, 2].max())
+    heights = np.linspace(z0, z1, max(2, int(np.ceil((z1 - z0) / (0.5 * edge))) + 1))
+    points = np.vstack([np.column_stack([xy, np.full(len(xy), h)]) for h in heights])
+    step_z = (z1 - z0) / (heights.size - 1)
+    return points, rounding.length_mm / (per_rounding - 1) * step_z
+

@@ -178,6 +178,9 @@ def report_dict(v: Verification) -> dict[str, Any]:
             "contact_force_scale_to_face_width": v.width_scale,
             "wave_generator_loading": v.settings.wave_generator,
             "bearing_modulus_mpa_per_mm": v.settings.bearing_modulus_mpa_per_mm,
+            "circular_spline_rows": v.settings.contact_constraint.value + (
+                " flexspline rows, and rows on the circular-spline tip roundings" if v.settings.rounding_rows
+                else " flexspline rows only (rounding_rows = false)"),
             "elements": v.mesh.n_cells, "nodes": v.mesh.n_nodes, "dof": v.mesh.n_dofs,
             "solver": v.solver,
             "graded_mesh": _grading_dict(v),

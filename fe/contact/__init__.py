@@ -1,7 +1,7 @@
 """Frictionless contact of linear-elastic bodies with rigid obstacles (units: mm, N, MPa).
 
 Pairs (`surface`): `ContactPair` (a face tag set against a rigid obstacle, optionally on a
-Winkler layer), `SurfacePair` (two surfaces of a merged mesh: two deformable bodies),
+Winkler layer, optionally with points of the obstacle held outside the faces), `SurfacePair` (two surfaces of a merged mesh: two deformable bodies),
 `SpringPair` (point springs with a linear or nonlinear force law between nodes and an
 obstacle). Modules: `obstacles` (signed-distance obstacles), `master` (the deformable master
 surface of a two-body pair), `laws` (force-deflection laws), `surface` (pairs, constraint

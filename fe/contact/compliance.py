@@ -8,7 +8,9 @@ rows whose support comes within `candidate_gap_mm` of the obstacle; at the uncon
 start only a spread-out subset of them (`probe`), the rest joining if still near after the
 first contact solve. A column is recomputed when its row's mean normal turned by more than
 `refresh_angle_rad` since it was computed, or (when the iteration is slow) when the
-mean normal of a loaded row turned by more than `slow_refresh_angle_rad`.
+mean normal of a loaded row turned by more than `slow_refresh_angle_rad`; for an obstacle
+point, whose normal is fixed, when its force column (which moves with the point's foot on the
+faces) turned by more than `POINT_REFRESH_ANGLE_RAD`.
 """
 from __future__ import annotations
 
@@ -20,6 +22,14 @@ from ..solvers import LinearSystem
 from .surface import ContactSurfaces
 
 __all__ = ["ColumnStore", "Compliance", "columns_to_compute", "probe", "unit_rows", "with_columns"]
+
+
+#: An obstacle point's column is recomputed when its force column turned by more than this (rad):
+#: its foot slides over the faces by a fraction of a micrometre in each step near convergence,
+#: which turns the column by about that over the face size (2e-3 on the seed), so the rows'
+#: refresh angles would recompute every point column at every step (seed level 3: 320 columns
+#: a step, 9 s).
+POINT_REFRESH_ANGLE_RAD = 0.02
 
 
 def probe(x: np.ndarray, gap: np.ndarray, rows: np.ndarray, spacing: float) -> np.ndarray:
@@ -107,6 +117,18 @@ class Compliance:
         self.matrix[np.ix_(j_all, j_all)] = 0.5 * (block + block.T)
         self.column_normal[todo] = unit_rows(self.surfaces.row_normals(slot_normal))[todo]
 
+    def column_turn(self, rows: np.ndarray, slot_normal: np.ndarray) -> np.ndarray:
+        """Cosine (len(rows),) between each candidate row's force column now (normals
+        `slot_normal`, the last located foot points) and the one its compliance column has."""
+        position = np.full(self.surfaces.n_rows, -1, dtype=np.int64)
+        position[self.rows] = np.arange(self.rows.size)
+        now = self.surfaces.force_operator(slot_normal, rows)
+        then = self.forces[:, position[rows]]
+        dot = np.asarray(now.multiply(then).sum(axis=0)).ravel()
+        norms = np.sqrt(np.asarray(now.multiply(now).sum(axis=0)).ravel()
+                        * np.asarray(then.multiply(then).sum(axis=0)).ravel())
+        return dot / np.where(norms > 0.0, norms, 1.0)
+
     def extends_to(self, surfaces: ContactSurfaces, system: LinearSystem) -> bool:
         """Whether `surfaces` begin with this compliance's pairs (the same objects, in order, on
         the same mesh and row kind, hence the same row numbers) and `system` is its factor."""
@@ -170,4 +192,7 @@ def columns_to_compute(surfaces: ContactSurfaces, compliance: Compliance, candid
     stale = turned < np.cos(refresh_angle_rad)
     if slow:                         # refresh the contact set's columns that moved
         stale |= (lam > 0.0) & (turned < np.cos(slow_refresh_angle_rad))
+    points = np.intersect1d(surfaces.point_rows, compliance.rows)
+    if points.size:                  # an obstacle point's column moves with its foot point
+        stale[points] = compliance.column_turn(points, force_normal) < np.cos(POINT_REFRESH_ANGLE_RAD)
     return new_rows, compliance.rows[stale[compliance.rows]]

@@ -71,7 +71,7 @@ def _normal_gradients(surfaces: ContactSurfaces, u: np.ndarray, slots: np.ndarra
     grad = np.zeros((slots.size, 3, 3))
     owner = np.searchsorted(surfaces.slot_offset, slots, side="right") - 1
     for k, s, _, _ in surfaces.iter_pairs():
-        mine = np.flatnonzero(owner == k)
+        mine = np.flatnonzero((owner == k) & surfaces.slot_on_body[slots])   # obstacle points: none
         if mine.size == 0 or s.master is not None:      # a deformable master: no rigid curvature
             continue
         nodes = surfaces.slot_node[slots[mine]]

@@ -11,7 +11,8 @@ refactored at every iteration (no compliance, no LCP), with a backtracking line 
 the potential energy 1/2 u.K u - f.u + sum_a eps A_a / 2 min(0, g_a)^2 (which stops the
 contact set from cycling), until the contact set repeats and the displacement update is
 below `tol_u_mm`. The penetration of the result is p/eps, so the
-result approaches the exact one as eps grows.
+result approaches the exact one as eps grows. Obstacle points (`ContactPair.obstacle_points_mm`)
+are rows from the start.
 """
 from __future__ import annotations
 
@@ -58,6 +59,7 @@ def solve_contact_penalty(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
     t_start = time.perf_counter()
     surfaces = ContactSurfaces(mesh, pairs, rows)
     u = system.solve(load)
+    surfaces.wake_points(u, np.inf)         # obstacle points take part from the start here
     lam = np.zeros(surfaces.n_rows)
     previous: np.ndarray | None = None
     used_normal: np.ndarray | None = None

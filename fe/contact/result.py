@@ -131,7 +131,7 @@ def compute_residuals(surfaces: ContactSurfaces, lam: np.ndarray, slot_gap: np.n
     g = surfaces.effective_gaps(slot_gap, lam)
     loaded = np.abs(surfaces.weights.T @ lam) > 0.0
     active = lam > 0.0
-    hard_gap = slot_gap[surfaces.slot_hard]
+    hard_gap = slot_gap[surfaces.slot_hard & surfaces.slot_on_body]
     return ContactResiduals(
         max_penetration=float(max(0.0, -g.min())),
         max_nodal_penetration=float(max(0.0, -hard_gap.min())) if hard_gap.size else 0.0,
@@ -152,9 +152,10 @@ def build_result(surfaces: ContactSurfaces, u: np.ndarray, lam: np.ndarray, used
     total_nodal = np.zeros((n, 3))
     results: dict[str, SurfaceResult] = {}
     for _, s, rows, slots in surfaces.iter_pairs():
-        lam_k, normal_k, nodes = lam[rows], used_normal[slots], s.nodes
+        lam_k, normal_k, body = lam[rows], used_normal[slots], s.on_body
+        nodes = s.nodes[body]
         origin = np.asarray(s.pair.moment_origin)
-        arm = mesh.points[nodes] + disp[nodes] - origin
+        arm = np.vstack([mesh.points[nodes] + disp[nodes], np.zeros((0, 3)) if s.points is None else s.points]) - origin
         f_slot = (s.weights.T @ lam_k)[:, None] * normal_k
         all_slots = np.zeros((surfaces.n_slots, 3))
         all_slots[slots] = f_slot
@@ -166,12 +167,15 @@ def build_result(surfaces: ContactSurfaces, u: np.ndarray, lam: np.ndarray, used
             tag_moments[tag] = np.cross(arm, f_tag).sum(axis=0)
         p_slots, p_rows = s.pressure(lam_k)
         pressure = np.zeros(n)
-        pressure[nodes] = p_slots
+        pressure[nodes] = p_slots[body]
         gap = np.full(n, np.nan)
-        gap[nodes] = slot_gap[slots]
+        gap[nodes] = slot_gap[slots][body]
         status = np.full(n, STATUS_OFF_SURFACE, dtype=np.int8)
         loaded = np.abs(s.weights.T @ lam_k) > 0.0
-        status[nodes] = np.where(loaded | (p_slots > 0.0), STATUS_CONTACT, STATUS_OPEN)
+        status[nodes] = np.where(loaded | (p_slots > 0.0), STATUS_CONTACT, STATUS_OPEN)[body]
+        if s.n_points:                                  # faces pressed by obstacle points between nodes
+            pressed = np.unique(np.flatnonzero(np.abs(nodal).sum(axis=1) > 0.0))
+            status[pressed[status[pressed] == STATUS_OPEN]] = STATUS_CONTACT
         results[s.pair.name] = SurfaceResult(
             name=s.pair.name, tags=s.pair.tags, obstacle=getattr(s.pair, "obstacle", None), pressure=pressure,
             gap=gap, status=status, nodal_forces=nodal, force=f_slot.sum(axis=0),

@@ -69,6 +69,14 @@ displacement, w = g(u_s) + B^T (u0 - u_s) + C lambda (minus the interfaces' D la
 the carried contact set as the LCP's first guess and no probing, and the steps after it are
 Newton steps (unless the curvature policy is OFF).
 
+Obstacle points (`fe.contact.ContactPair.obstacle_points_mm`) join once the other rows have
+converged: while a body slides into place over a small rounding (tens of micrometres on the
+seed gear), the points' feet run over the body's faces and their normals jump (the seed's
+squeeze then did not converge in 50 iterations); from the converged state they correct the
+last micrometre. A start carried over from another mesh is such a state: there they take part
+from the first step. Until then, and for the points then farther than `_POINT_REACH_MM` from
+the faces, their gaps count as `fe.contact.surface.IDLE_GAP_MM`.
+
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
 normals moved by <= tol_normal since the last solve. Otherwise FEContactError with the
 last residuals. Progress and timings go to the ``swg.fe.contact`` logger.
@@ -105,6 +113,9 @@ _DIVERGED_MM = 1.0
 #: stiff: a ball spring overlapping by 0.66 um got a force whose Hertz compression is 3.5 um, was
 #: released, overlapped again, and cycled for 40 iterations (seed, floor 1e-4 mm).
 _SECANT_FLOOR_TOLERANCES = 10.0
+#: Obstacle points farther than this from the faces when they join stay out (mm): the
+#: corrections after the node rows' convergence are micrometres.
+_POINT_REACH_MM = 0.01
 #: A step whose residual grew by more than this factor is halved (at most _MAX_BACKTRACKS times).
 _BACKTRACK_GROWTH = 10.0
 _MAX_BACKTRACKS = 4
@@ -243,6 +254,13 @@ class _DualIteration:
         self.before: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # (lam, u, u_plain) of the last step
         self.backtracks = 0
         self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
+        # obstacle points join later, or at once from a converged state carried over (module docstring)
+        self.points_idle = surfaces.point_rows.size > 0 and not self.about_displacement
+        if self.points_idle:
+            self.lam[surfaces.point_rows] = 0.0
+        elif surfaces.point_rows.size:
+            with self._timed("geometry"):
+                surfaces.wake_points(self.u, _POINT_REACH_MM)
 
     @property
     def timings(self) -> dict[str, float]:
@@ -277,6 +295,19 @@ class _DualIteration:
     def converged(self) -> bool:
         """Within tolerance on a plain (exact-equilibrium) step."""
         return self.within_tolerance() and self.coupling is None
+
+    def wake_points(self) -> bool:
+        """Let the obstacle points join at a converged state (module docstring); True if they
+        did, with the step history reset (their first gaps are no growth of the residual)."""
+        if not self.points_idle:
+            return False
+        self.points_idle = False
+        self.before, self.previous_merit, self.best_merit, self.slow = None, np.inf, np.inf, False
+        with self._timed("geometry"):
+            woken = self.surfaces.wake_points(self.u, _POINT_REACH_MM)
+        self.progress.say(f"{woken} of {self.surfaces.point_rows.size} obstacle points join "
+                          f"(those within {_POINT_REACH_MM * 1e3:g} um of the faces)")
+        return True
 
     def finish_on_plain_step(self) -> bool:
         """Within tolerance on a curvature step that nearly is a plain one: take the plain
@@ -477,6 +508,8 @@ def solve_contact(mesh: TetMesh, system: LinearSystem, load: np.ndarray, pairs: 
     for iteration in range(opt.max_iterations + 1):
         state.evaluate_gaps(iteration)
         if state.converged():
+            if state.wake_points():
+                continue
             break
         if state.finish_on_plain_step() or state.backtrack():
             continue

@@ -24,6 +24,17 @@ small amount (O(h^2) of the gap's curvature; 0.8 um for a ring squeezed by 10 um
 tests). constraint="nodal" instead puts one row on every surface node (g_I = d_I, W = I,
 lambda_I the nodal force) and recovers the pressure from M_s p = lambda: no node
 penetrates, at about four times the compliance columns on 6-node faces.
+
+Node rows hold the body's nodes outside the obstacle, not its faces: an obstacle sharper than
+the faces (a rounding of radius rho under faces of size h) can press into a face between its
+nodes by up to about h^2 / (8 rho) while every node row is open. A pair's `obstacle_points_mm`
+close that hole (a two-pass contact, the obstacle's points taking the slave side): each point
+x_p of the rigid surface is projected on the deformed faces (`MasterSurface`, foot x_m(xi),
+outward normal n_m), its row gap is g_p = (x_p - x_m) . n_m >= 0, and its force lambda_p
+presses the face nodes b by -lambda_p N_b(xi) n_m (the consistent nodal forces of a point
+load at the foot; the slot's normal is the direction of that force, -n_m). Their row area is
+the share of the obstacle's surface a point stands for; their loads are in the pair's nodal
+forces, force and moment, not in its nodal pressure or tag forces.
 """
 from __future__ import annotations
 
@@ -34,6 +45,7 @@ from enum import StrEnum
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
+from scipy.spatial import cKDTree
 
 from ..errors import FEInputError
 from ..mesh import TetMesh
@@ -43,6 +55,10 @@ from .master import MasterSurface
 from ..surface import surface_mass_matrix
 
 __all__ = ["ContactPair", "ContactSurfaces", "Pair", "RowKind", "SpringPair", "SurfacePair"]
+
+
+#: The gap (mm) of obstacle points that do not take part (far above any candidate gap).
+IDLE_GAP_MM = 1.0
 
 
 class RowKind(StrEnum):
@@ -89,7 +105,11 @@ class ContactPair:
     pressure p = k d (MPa = k * mm), i.e. each row a is a `LinearLaw` of stiffness k A_a
     (consistent with weighted rows; nodal rows lump the layer with their HRZ areas);
     rows: where this pair's constraints sit (`RowKind`; None: the solve's
-    ``ContactOptions.rows``).
+    ``ContactOptions.rows``);
+    obstacle_points_mm: None, or points (k, 3) mm on the obstacle's surface where it is sharper
+    than the faces (roundings, edges), each also held outside the deformed faces (module
+    docstring), with `obstacle_point_area_mm2` the share of the obstacle's surface each stands
+    for (mm^2; the rows' pressure is lambda_p / area). Hard pairs only.
     """
 
     obstacle: Obstacle
@@ -98,6 +118,8 @@ class ContactPair:
     moment_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     foundation_modulus_mpa_per_mm: float | None = None
     rows: RowKind | None = None
+    obstacle_points_mm: np.ndarray | None = None
+    obstacle_point_area_mm2: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.obstacle, Obstacle):
@@ -110,6 +132,18 @@ class ContactPair:
         object.__setattr__(self, "tags", tags)
         object.__setattr__(self, "name", _pair_name(self.name, tags))
         object.__setattr__(self, "moment_origin", _origin("ContactPair.moment_origin", self.moment_origin))
+        if self.obstacle_points_mm is not None:
+            points = np.asarray(self.obstacle_points_mm, dtype=float)
+            if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+                raise FEInputError("ContactPair.obstacle_points_mm", f"shape {points.shape}",
+                                   "None or a finite (k, 3) array of points in mm")
+            if k is not None:
+                raise FEInputError("ContactPair.obstacle_points_mm", f"{points.shape[0]} points",
+                                   "None on a pair with a foundation (obstacle points are hard rows)")
+            object.__setattr__(self, "obstacle_points_mm", points)
+        area = self.obstacle_point_area_mm2
+        if not (isinstance(area, (int, float)) and np.isfinite(area) and area > 0):
+            raise FEInputError("ContactPair.obstacle_point_area_mm2", area, "a finite area > 0 in mm^2")
 
 
 @dataclass(frozen=True)
@@ -233,6 +267,24 @@ class _PairSurface:
     """lam (n_r,) N -> contact pressure (MPa) at the slots (n_s,) and at the rows (n_r,)."""
     law: ForceLaw | None = None
     master: MasterSurface | None = None
+    points: np.ndarray | None = None
+    """(n_p,) obstacle points of a ContactPair, the last n_p slots and rows (module docstring);
+    their slot node is the nearest surface node (for locating the row), not a loaded node."""
+    point_faces: MasterSurface | None = None
+    point_normals: np.ndarray | None = None
+    """(n_p, 3) the obstacle's unit normals at its points (fixed: the obstacle is rigid)."""
+    points_awake: np.ndarray | None = None
+    """(n_p,) the points that take part (`ContactSurfaces.wake_points`); the others' gap is
+    `IDLE_GAP_MM`."""
+
+    @property
+    def n_points(self) -> int:
+        return 0 if self.points is None else int(self.points.shape[0])
+
+    @property
+    def on_body(self) -> np.ndarray:
+        """(n_s,) True for the slots on the body's nodes, False for obstacle points."""
+        return np.arange(self.nodes.size) < self.nodes.size - self.n_points
 
 
 def _weighted_surface(mesh: TetMesh, pair: Pair, faces: np.ndarray, nodes: np.ndarray) -> _PairSurface:
@@ -296,6 +348,27 @@ def _surface_rows(mesh: TetMesh, pair: ContactPair | SurfacePair, constraint: Ro
     return _weighted_surface(mesh, pair, faces, nodes)
 
 
+def _with_obstacle_points(mesh: TetMesh, surface: _PairSurface, points: np.ndarray, area_mm2: float) -> _PairSurface:
+    """The surface's slots and rows followed by one slot and row per obstacle point (W = I)."""
+    n_p = points.shape[0]
+    nearest = surface.nodes[cKDTree(mesh.points[surface.nodes]).query(points)[1]]
+    area = np.full(n_p, float(area_mm2))
+    body_pressure = surface.pressure
+    n_r = surface.row_nodes.size
+
+    def pressure(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p_slots, p_rows = body_pressure(lam[:n_r])
+        return np.r_[p_slots, np.zeros(n_p)], np.r_[p_rows, lam[n_r:] / area]
+
+    return _PairSurface(surface.pair, np.r_[surface.nodes, nearest], np.r_[surface.row_nodes, nearest],
+                        np.r_[surface.area, area], sp.block_diag([surface.weights, sp.identity(n_p)], format="csr"),
+                        {t: sp.block_diag([w, sp.csr_matrix((n_p, n_p))], format="csr")
+                         for t, w in surface.tag_weights.items()},
+                        pressure, points=points, point_faces=MasterSurface(mesh, surface.pair.tags),
+                        point_normals=np.asarray(surface.pair.obstacle.evaluate(points)[1], dtype=float),
+                        points_awake=np.zeros(n_p, dtype=bool))
+
+
 def _discretise(mesh: TetMesh, pair: Pair, constraint: RowKind) -> _PairSurface:
     if isinstance(pair, SpringPair):
         return _spring_rows(pair)
@@ -304,6 +377,8 @@ def _discretise(mesh: TetMesh, pair: Pair, constraint: RowKind) -> _PairSurface:
         surface.master = MasterSurface(mesh, pair.master_tags)
     elif pair.foundation_modulus_mpa_per_mm is not None:
         surface.law = LinearLaw(pair.foundation_modulus_mpa_per_mm * surface.area)
+    elif pair.obstacle_points_mm is not None and pair.obstacle_points_mm.shape[0]:
+        surface = _with_obstacle_points(mesh, surface, pair.obstacle_points_mm, pair.obstacle_point_area_mm2)
     return surface
 
 
@@ -349,11 +424,15 @@ class ContactSurfaces:
         self.row_area = np.concatenate([s.area for s in self.surfaces])
         self.slot_hard = np.concatenate([np.full(s.nodes.size, s.law is None) for s in self.surfaces])
         self.slot_node = np.concatenate([s.nodes for s in self.surfaces])
+        self.slot_on_body = np.concatenate([s.on_body for s in self.surfaces])
+        self.point_slots = np.flatnonzero(~self.slot_on_body)
+        self.point_rows = np.concatenate([self.row_offset[k + 1] - np.arange(s.n_points, 0, -1)
+                                          for k, s in enumerate(self.surfaces)]).astype(np.int64)
         self.weights = sp.block_diag([s.weights for s in self.surfaces], format="csr")
         self.weights.sort_indices()
         coo = self.weights.tocoo()
         self._w_row, self._w_slot, self._w_val = coo.row, coo.col, coo.data
-        self._reaction = sp.csr_matrix((0, mesh.n_nodes))     # -N_b(xi) of two-body slots
+        self._reaction = sp.csr_matrix((0, mesh.n_nodes))     # -+N_b(xi) of two-body slots, obstacle points
 
     @property
     def n_rows(self) -> int:
@@ -370,7 +449,8 @@ class ContactSurfaces:
         disp = np.asarray(u).reshape(-1, 3)
         gaps, normals, reactions = [], [], []
         for k, s in enumerate(self.surfaces):
-            x = self.mesh.points[s.nodes] + disp[s.nodes]
+            body = s.nodes[s.on_body]
+            x = self.mesh.points[body] + disp[body]
             if s.master is not None:
                 foot = s.master.project(x, u)
                 d, n = foot.distance, foot.normal
@@ -383,10 +463,35 @@ class ContactSurfaces:
                     d = d + s.pair.clearance_mm
             gaps.append(np.asarray(d, dtype=float))
             normals.append(np.asarray(n, dtype=float))
+            if s.n_points:
+                point_gap = np.full(s.n_points, IDLE_GAP_MM)
+                awake = np.flatnonzero(s.points_awake)
+                if awake.size == 0:
+                    gaps.append(point_gap)
+                    normals.append(s.point_normals)
+                    continue
+                foot = s.point_faces.project(s.points[awake], u)
+                slots = self.slot_offset[k] + body.size + awake
+                # the force on the body: along the obstacle's normal at the point, spread by +N_b(xi)
+                reactions.append((np.repeat(slots, foot.face_nodes.shape[1]), foot.face_nodes.ravel(),
+                                  foot.shape.ravel()))
+                point_gap[awake] = foot.distance
+                gaps.append(point_gap)
+                normals.append(s.point_normals)
         if reactions:
             rows, cols, vals = (np.concatenate(a) for a in zip(*reactions))
             self._reaction = sp.csr_matrix((vals, (rows, cols)), shape=(self.n_slots, self.mesh.n_nodes))
         return np.concatenate(gaps), np.concatenate(normals)
+
+    def wake_points(self, u: np.ndarray, within_mm: float) -> int:
+        """Let the obstacle points within `within_mm` of the deformed faces take part from now
+        on (the others keep the idle gap); returns how many did."""
+        woken = 0
+        for s in self.surfaces:
+            if s.n_points:
+                s.points_awake = s.point_faces.project(s.points, u).distance < within_mm
+                woken += int(s.points_awake.sum())
+        return woken
 
     def _laws(self) -> Iterable[tuple[ForceLaw, slice]]:
         for k, s in enumerate(self.surfaces):
@@ -432,8 +537,10 @@ class ContactSurfaces:
     def force_operator(self, slot_normal: np.ndarray, rows: np.ndarray | None = None) -> sp.csc_matrix:
         """B (n_dofs, k): column r is the nodal force field of lambda_r = 1 N at row r.
 
-        B[3 I + c, r] = W_rI n_I[c] on the slot nodes, and -W_rI n_I[c] N_b(xi_I) on the
-        master nodes b of two-body slots; `rows` selects and orders the columns (default all).
+        B[3 I + c, r] = W_rI n_I[c] on the slot nodes, -W_rI n_I[c] N_b(xi_I) on the master
+        nodes b of two-body slots, and W_rI n_I[c] N_b(xi_I) on the face nodes b an obstacle
+        point presses (it has no node of its own); `rows` selects and orders the columns
+        (default all).
         """
         w_row, w_slot, w_val = self._w_row, self._w_slot, self._w_val
         n_cols = self.n_rows
@@ -443,9 +550,10 @@ class ContactSurfaces:
             keep = col_of[w_row] >= 0
             w_row, w_slot, w_val = col_of[w_row[keep]], w_slot[keep], w_val[keep]
             n_cols = len(rows)
-        dof = 3 * self.slot_node[w_slot][:, None] + np.arange(3)
-        val = w_val[:, None] * slot_normal[w_slot]
-        b = sp.csc_matrix((val.ravel(), (dof.ravel(), np.repeat(w_row, 3))), shape=(self.mesh.n_dofs, n_cols))
+        own = self.slot_on_body[w_slot]
+        dof = 3 * self.slot_node[w_slot[own]][:, None] + np.arange(3)
+        val = w_val[own, None] * slot_normal[w_slot[own]]
+        b = sp.csc_matrix((val.ravel(), (dof.ravel(), np.repeat(w_row[own], 3))), shape=(self.mesh.n_dofs, n_cols))
         if self._reaction.nnz == 0:
             return b
         w = sp.csr_matrix((w_val, (w_row, w_slot)), shape=(n_cols, self.n_slots))
@@ -457,9 +565,10 @@ class ContactSurfaces:
 
     def slot_reactions(self, slot_force: np.ndarray) -> np.ndarray:
         """Nodal forces (n_nodes, 3) N of slot forces (n_slots, 3): on the slot nodes, and
-        their reactions on the master nodes of two-body slots."""
+        their reactions on the master nodes of two-body slots and obstacle points."""
         out = np.zeros((self.mesh.n_nodes, 3))
-        np.add.at(out, self.slot_node, slot_force)
+        on = self.slot_on_body
+        np.add.at(out, self.slot_node[on], slot_force[on])
         if self._reaction.nnz:
             out += self._reaction.T @ slot_force
         return out

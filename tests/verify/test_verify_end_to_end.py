@@ -92,9 +92,10 @@ def test_tip_indentation_against_an_independent_distance(small_run):
     """The report's circular-spline tip indentation per tooth against VTK's implicit distance
     of points on the tip roundings to the deformed flexspline surface (fe_0.vtu, the teeth near
     the major axis, curved faces subdivided four times into flat triangles: measured 0.001 um from
-    five times; no code of the solver or of the check): within 0.01 um. On the
-    shipped mesh the roundings reach 1-2 um into the faces of the teeth at the major axis (the
-    finding the report warns of)."""
+    five times; no code of the solver or of the check): within 0.01 um. The rows on the
+    roundings ([verify] rounding_rows, default) hold them outside the faces: below 0.1 um on
+    every tooth, so the report has no tip-indentation warning (node rows alone left the roundings
+    1-2 um inside the faces of the teeth at the major axis of this mesh)."""
     import pyvista as pv
 
     from gear.gap import MeshingPair
@@ -118,8 +119,8 @@ def test_tip_indentation_against_an_independent_distance(small_run):
     for k in rows:
         independent = float(np.max(-distance[inside & (tooth == k)], initial=0.0))
         assert rows[k] == pytest.approx(independent, abs=1e-5), k
-    assert max(rows.values()) > 1e-4
-    assert any(f["check"] == "tip_indentation" for f in report["findings"])
+    assert max(rows.values()) < 1e-4
+    assert not any(f["check"] == "tip_indentation" for f in report["findings"])
 
 
 def test_no_flexspline_node_inside_the_circular_spline(small_run):

@@ -33,6 +33,9 @@ def test_seed_settings():
     assert s.wave_generator is WaveGeneratorModel.BEARING and s.min_yield_margin == 0.5
     assert VerifyOptions.from_table({}).wave_generator is WaveGeneratorModel.BEARING and s.solver is Solver.AUTO
     assert s.contact_constraint is RowKind.NODAL and s.level_start is LevelStart.PREVIOUS_LEVEL
+    assert s.rounding_rows is True and _settings(verify={"rounding_rows": False}).rounding_rows is False
+    with pytest.raises(InputError, match="verify.rounding_rows"):
+        _settings(verify={"rounding_rows": "yes"})
 
 
 def test_enums_from_their_strings():
