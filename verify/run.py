@@ -44,7 +44,7 @@ from .model import CIRCULAR_SPLINE_STAGE, WAVE_GENERATOR_STAGE, BearingState, FE
 from .settings import VerifySettings
 from .stress_checks import StressSummary, summarize_stress
 from .teeth import ToothRow, compare_teeth
-from .tip_indentation import tip_indentation_mm
+from .tip_indentation import ROW_SPACING_MM, tip_indentation_mm
 
 if TYPE_CHECKING:
     from .verdict import StressCheck
@@ -245,7 +245,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
                                  bearing_without_circular_spline=None if balls is None or alone is None
                                  else balls.state(alone)))
 
-    findings += indentation_findings(pair, states, mesh_report.size_tooth_mm)
+    findings += indentation_findings(pair, states, mesh_report.size_tooth_mm, settings.rounding_rows)
     findings += coarse_contact_findings(_largest_tooth_forces_n(states), coarse_teeth(mesh))
     critical = max(states, key=lambda a: a.summary.max_nodal_mpa)
     with log.step("resolving the contact patches", "contact_patches_s"):
@@ -283,9 +283,11 @@ def mesh_findings(pair: MeshingPair, mesh_report: MeshReport) -> list[Finding]:
 TIP_INDENTATION_LIMIT_MM = 1e-4
 
 
-def indentation_findings(pair: MeshingPair, states: list[AngleState], size_tooth_mm: float) -> list[Finding]:
+def indentation_findings(pair: MeshingPair, states: list[AngleState], size_tooth_mm: float,
+                         rounding_rows: bool) -> list[Finding]:
     """A warning when a circular-spline tip rounding reaches into the deformed flexspline faces
-    by more than `TIP_INDENTATION_LIMIT_MM` at any angle (`verify.tip_indentation`)."""
+    by more than `TIP_INDENTATION_LIMIT_MM` at any angle (`verify.tip_indentation`); it says what
+    held the roundings ([verify] rounding_rows)."""
     deepest = max(((r.tip_indentation_mm, r.tooth, s.wg_angle_rad) for s in states for r in s.teeth),
                   default=(0.0, None, 0.0))
     depth, tooth, psi = deepest
@@ -295,9 +297,12 @@ def indentation_findings(pair: MeshingPair, states: list[AngleState], size_tooth
     rho = pair.circular.tip_rounding.radius_mm
     return [Finding("warning", "tip_indentation",
                     f"circular-spline tip roundings reach up to {depth * 1e3:.2f} um into the deformed flexspline "
-                    f"faces (tooth {tooth} at {np.degrees(psi):.3f} deg; teeth {teeth}): the contact rows on "
-                    f"flexspline faces of {size_tooth_mm:.3f} mm do not hold a rounding of radius {rho:.3f} mm, "
-                    "so the forces of these tip contacts are too low (README, limitations)")]
+                    f"faces (tooth {tooth} at {np.degrees(psi):.3f} deg; teeth {teeth}): "
+                    + (f"the rows on the roundings ([verify] rounding_rows, points {ROW_SPACING_MM * 1e3:g} um "
+                       "apart) left them inside" if rounding_rows else
+                       f"the contact rows on flexspline faces of {size_tooth_mm:.3f} mm do not hold a rounding of "
+                       f"radius {rho:.3f} mm (set [verify] rounding_rows = true, the default)")
+                    + ", so the forces of these tip contacts are too low")]
 
 
 def coarse_teeth(mesh: fe.TetMesh) -> set[int]:

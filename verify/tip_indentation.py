@@ -1,10 +1,11 @@
 """How deep the circular-spline tip roundings reach into the deformed flexspline faces.
 
-The contact rows sit on the flexspline's surface nodes (or, with `contact_constraint =
+The flexspline's contact rows sit on its surface nodes (or, with `contact_constraint =
 "weighted"`, on mean gaps per face corner). A tip rounding of the circular spline smaller than
 those faces (radius 0.03 mm under 0.09 mm faces on the seed) can press into a face between its
-nodes while every row's gap is still positive: the gap grows as s^2 / (2 rho) away from the
-rounding, s the distance along the face. This check looks from the other side. Points on every
+nodes while every such row's gap is still positive: the gap grows as s^2 / (2 rho) away from the
+rounding, s the distance along the face. The rounding rows (below) hold the roundings; this
+check looks from the other side and measures what is left. Points on every
 tip rounding of the circular spline in the mesh's angular extent (`POINTS_PER_ROUNDING` along
 each arc, at `HEIGHTS` heights through the slice) are projected on the deformed flexspline tooth faces (`fe.contact.
 MasterSurface`: the closest point on the curved P2 faces, signed distance d positive outside the

@@ -73,8 +73,9 @@ Obstacle points (`fe.contact.ContactPair.obstacle_points_mm`) join once the othe
 converged: while a body slides into place over a small rounding (tens of micrometres on the
 seed gear), the points' feet run over the body's faces and their normals jump (the seed's
 squeeze then did not converge in 50 iterations); from the converged state they correct the
-last micrometre. A start carried over from another mesh is such a state: there they take part
-from the first step. Until then, and for the points then farther than `_POINT_REACH_MM` from
+last micrometre. This holds for a start carried over from another mesh too: with the points
+taking part from its first step, the seed's level 2 ran off (penetration 0.07 mm after 29
+iterations, measured). Until then, and for the points then farther than `_POINT_REACH_MM` from
 the faces, their gaps count as `fe.contact.surface.IDLE_GAP_MM`.
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
@@ -254,13 +255,8 @@ class _DualIteration:
         self.before: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None   # (lam, u, u_plain) of the last step
         self.backtracks = 0
         self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
-        # obstacle points join later, or at once from a converged state carried over (module docstring)
-        self.points_idle = surfaces.point_rows.size > 0 and not self.about_displacement
-        if self.points_idle:
-            self.lam[surfaces.point_rows] = 0.0
-        elif surfaces.point_rows.size:
-            with self._timed("geometry"):
-                surfaces.wake_points(self.u, _POINT_REACH_MM)
+        self.points_idle = surfaces.point_rows.size > 0     # obstacle points join later (module docstring)
+        self.lam[surfaces.point_rows] = 0.0
 
     @property
     def timings(self) -> dict[str, float]:
