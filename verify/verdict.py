@@ -39,6 +39,7 @@ from pathlib import Path
 from common.errors import InputError
 from common.progress import Progress
 from fe.contact import FEContactError
+from gear.checks import Finding
 from mesh import MeshOptions, MeshQualityError, WidthKind
 
 from .case import Case
@@ -139,9 +140,38 @@ def level_mechanisms(verification: Verification) -> list[MechanismValue]:
 
 def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, wg_angles: int = 1) -> Verification:
     """The verification of the finest level with the stress checks of all `levels` levels
-    (module docstring) and a summary of each level (coarse to fine)."""
+    (module docstring) and a summary of each level (coarse to fine).
+
+    With rows on the circular-spline tip roundings ([verify] rounding_rows), a contact that
+    does not converge on level 1's two meshes ends in a verification of every level without
+    them (the same meshes, from the cache when there is one), so that the verdict has an answer
+    and its levels share one contact formulation; its report says so in a warning
+    (`rounding_rows_dropped`). (A finer level that fails ends the refinement as above.)
+    Measured: on the seed the stage with the rounding rows did not converge on two meshes of
+    the eleven tried, both level-1 meshes of one cold run.
+    """
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= MAX_LEVELS:
         raise InputError("levels", levels, f"an integer in [1, {MAX_LEVELS}]")
+    if not case.settings.rounding_rows:
+        return _verify_levels(case, levels, cache_dir, wg_angles)
+    try:
+        return _verify_levels(case, levels, cache_dir, wg_angles)
+    except RoundingRowsFailed as err:
+        Progress("verify").warn(f"{err}; verifying every level again without rounding rows")
+        plain = dataclasses.replace(case, verify=dataclasses.replace(case.verify, rounding_rows=False))
+        verification = _verify_levels(plain, levels, cache_dir, wg_angles)
+        verification.findings.append(Finding("warning", "rounding_rows_dropped",
+                                             f"{err}: the verdict is that of node rows only ([verify] "
+                                             "rounding_rows), whose tip roundings may press into the faces"))
+        return verification
+
+
+class RoundingRowsFailed(FEContactError):
+    """The contact with rows on the tip roundings did not converge on a level's meshes."""
+
+
+def _verify_levels(case: Case, levels: int, cache_dir: Path | None, wg_angles: int) -> Verification:
+    """`verify_with_levels` with the case's own contact rows."""
     design = case.design
     runs, failed, retried = [], None, {}
     carry = case.settings.level_start is LevelStart.PREVIOUS_LEVEL
@@ -161,6 +191,9 @@ def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, w
                 runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
                                              start=previous))
         except (FEContactError, MeshQualityError) as err:
+            if level == 1 and isinstance(err, FEContactError) and case.settings.rounding_rows:
+                raise RoundingRowsFailed("mesh level 1: the contact with rows on the tip roundings did not "
+                                         f"converge on its two meshes ({err})") from err
             if level == 1:
                 raise
             failed = {"level": level, "size_tooth_mm": options.size_tooth_mm, "failed": str(err)}

@@ -316,6 +316,33 @@ def test_angle_series_with_fatigue(tmp_path, seed_cache):
     check_angle_series(folder, report)
 
 
+def test_rounding_rows_that_do_not_converge_give_way_to_node_rows(tmp_path, seed_cache, monkeypatch, capsys):
+    """When the circular-spline stage with rows on the tip roundings does not converge on level 1's
+    two meshes, every level is verified again without them: the run still gives its verdict (exit 1,
+    the small case's margins), and the report says which rows it used and why."""
+    import verify.model
+    from fe.contact import FEContactError
+
+    real = verify.model.solve_contact
+    tried = []
+
+    def diverge_with_rounding_rows(mesh, system, load, pairs, options=None, initial=None, columns=None):
+        if any(getattr(p, "obstacle_points_mm", None) is not None for p in pairs):
+            tried.append(mesh.n_nodes)
+            raise FEContactError("contact diverging after 4 iterations", {"max_penetration": 0.03})
+        return real(mesh, system, load, pairs, options, initial, columns)
+
+    monkeypatch.setattr(verify.model, "solve_contact", diverge_with_rounding_rows)
+    seed_cache(tmp_path)
+    code = main(["verify", str(SMALL), "--out", str(tmp_path), "--quiet", "--levels", "1"])
+    report = json.loads((tmp_path / "small_m03_z100" / "report.json").read_text())
+    assert code == 1 and len(tried) == 2                      # the level's mesh and its second mesh
+    dropped = [f for f in report["findings"] if f["check"] == "rounding_rows_dropped"]
+    assert len(dropped) == 1 and "did not converge on its two meshes" in dropped[0]["message"]
+    assert report["model"]["circular_spline_rows"].endswith("flexspline rows only (rounding_rows = false)")
+    assert "rounding rows" in capsys.readouterr().err
+
+
 def test_failed_squeeze_names_the_angle_and_the_likely_cause(tmp_path, seed_cache, monkeypatch, capsys):
     """A stage 2 that diverges on both meshes of the level exits 2 with one line that names the
     angle and, since the small case's 0.03 mm tip rounding is below its 0.09 mm tooth mesh, the
