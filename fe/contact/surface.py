@@ -31,8 +31,10 @@ nodes by up to about h^2 / (8 rho) while every node row is open. A pair's `obsta
 close that hole (a two-pass contact, the obstacle's points taking the slave side): each point
 x_p of the rigid surface is projected on the deformed faces (`MasterSurface`, foot x_m(xi),
 outward normal n_m), its row gap is g_p = (x_p - x_m) . n_m >= 0, and its force lambda_p
-presses the face nodes b by -lambda_p N_b(xi) n_m (the consistent nodal forces of a point
-load at the foot; the slot's normal is the direction of that force, -n_m). Their row area is
+presses the face nodes b by lambda_p N_b(xi) n_p (the consistent nodal forces of a point load
+at the foot), along the obstacle's own normal n_p at the point: fixed, since the obstacle is
+rigid, and -n_m where the point touches (the face normal turned with every step of the foot,
+and the seed's iteration did not settle with it). Their row area is
 the share of the obstacle's surface a point stands for; their loads are in the pair's nodal
 forces, force and moment, not in its nodal pressure or tag forces.
 """
@@ -268,7 +270,7 @@ class _PairSurface:
     law: ForceLaw | None = None
     master: MasterSurface | None = None
     points: np.ndarray | None = None
-    """(n_p,) obstacle points of a ContactPair, the last n_p slots and rows (module docstring);
+    """(n_p, 3) obstacle points of a ContactPair, the last n_p slots and rows (module docstring);
     their slot node is the nearest surface node (for locating the row), not a loaded node."""
     point_faces: MasterSurface | None = None
     point_normals: np.ndarray | None = None
@@ -425,7 +427,6 @@ class ContactSurfaces:
         self.slot_hard = np.concatenate([np.full(s.nodes.size, s.law is None) for s in self.surfaces])
         self.slot_node = np.concatenate([s.nodes for s in self.surfaces])
         self.slot_on_body = np.concatenate([s.on_body for s in self.surfaces])
-        self.point_slots = np.flatnonzero(~self.slot_on_body)
         self.point_rows = np.concatenate([self.row_offset[k + 1] - np.arange(s.n_points, 0, -1)
                                           for k, s in enumerate(self.surfaces)]).astype(np.int64)
         self.weights = sp.block_diag([s.weights for s in self.surfaces], format="csr")
