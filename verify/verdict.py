@@ -147,13 +147,11 @@ def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, w
     them (the same meshes, from the cache when there is one), so that the verdict has an answer
     and its levels share one contact formulation; its report says so in a warning
     (`rounding_rows_dropped`). (A finer level that fails ends the refinement as above.)
-    Measured: on the seed the stage with the rounding rows did not converge on two meshes of
-    the eleven tried, both level-1 meshes of one cold run.
+    Measured: in four cold seed runs the stage with the rounding rows did not converge on four
+    level meshes of fifteen, among them both level-1 meshes of one run.
     """
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= MAX_LEVELS:
         raise InputError("levels", levels, f"an integer in [1, {MAX_LEVELS}]")
-    if not case.settings.rounding_rows:
-        return _verify_levels(case, levels, cache_dir, wg_angles)
     try:
         return _verify_levels(case, levels, cache_dir, wg_angles)
     except RoundingRowsFailed as err:
