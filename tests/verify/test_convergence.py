@@ -75,8 +75,9 @@ def test_gci_bounds_the_true_error_of_a_fe_stress():
 
 def test_a_level_whose_contact_fails_is_meshed_once_more(monkeypatch):
     """verify_with_levels meshes a level again at sizes x RETRY_SIZE_FACTOR when its contact
-    did not converge, and stops at level 1 when the second mesh fails too (no FE here: the
-    verification is replaced by a recorder)."""
+    did not converge; when the second mesh of level 1 fails too, it tries both meshes again
+    without the rounding rows, and stops with the error when those fail as well (no FE here:
+    the verification is replaced by a recorder)."""
     from pathlib import Path
 
     import verify.verdict as verdict
@@ -86,13 +87,16 @@ def test_a_level_whose_contact_fails_is_meshed_once_more(monkeypatch):
     calls = []
 
     def failing(case, mesh_options, cache_dir, wg_angles, start):
-        calls.append(mesh_options)
+        calls.append((mesh_options, case.settings.rounding_rows))
         raise FEContactError("contact not converged after 50 iterations")
 
     monkeypatch.setattr(verdict, "run_verification", failing)
     case = read_case(Path(__file__).resolve().parents[2] / "cases" / "small_m03_z100.toml")
-    with pytest.raises(FEContactError):
+    with pytest.raises(FEContactError) as caught:
         verdict.verify_with_levels(case, 3)
-    assert len(calls) == 2
-    assert calls[1].size_tooth_mm == pytest.approx(calls[0].size_tooth_mm * verdict.RETRY_SIZE_FACTOR)
-    assert calls[1].size_rim_mm == pytest.approx(calls[0].size_rim_mm * verdict.RETRY_SIZE_FACTOR)
+    assert not isinstance(caught.value, verdict.RoundingRowsFailed)
+    assert [rows for _, rows in calls] == [True, True, False, False]
+    first, second = calls[0][0], calls[1][0]
+    assert second.size_tooth_mm == pytest.approx(first.size_tooth_mm * verdict.RETRY_SIZE_FACTOR)
+    assert second.size_rim_mm == pytest.approx(first.size_rim_mm * verdict.RETRY_SIZE_FACTOR)
+    assert [c[0] for c in calls[2:]] == [first, second]          # the same meshes without the rows
