@@ -71,8 +71,8 @@ Newton steps (unless the curvature policy is OFF).
 
 Obstacle points (`fe.contact.ContactPair.obstacle_points_mm`) join once the other rows have
 converged: while a body slides into place over a small rounding (tens of micrometres on the
-seed gear), the points' feet run over the body's faces and their normals jump (the seed's
-squeeze then did not converge in 50 iterations); from the converged state they correct the
+seed gear), the points' feet run over the body's faces and their normals jump (the small gear
+case's squeeze then did not converge in 50 iterations); from the converged state they correct the
 last micrometre. This holds for a start carried over from another mesh too: with the points
 taking part from its first step, the seed's level 2 ran off (penetration 0.07 mm after 29
 iterations, measured). Until then, and for the points then farther than `_POINT_REACH_MM` from
