@@ -174,7 +174,7 @@ def build_result(surfaces: ContactSurfaces, u: np.ndarray, lam: np.ndarray, used
         loaded = np.abs(s.weights.T @ lam_k) > 0.0
         status[nodes] = np.where(loaded | (p_slots > 0.0), STATUS_CONTACT, STATUS_OPEN)[body]
         if s.n_points:                                  # faces pressed by obstacle points between nodes
-            pressed = np.unique(np.flatnonzero(np.abs(nodal).sum(axis=1) > 0.0))
+            pressed = np.flatnonzero(np.abs(nodal).sum(axis=1) > 0.0)
             status[pressed[status[pressed] == STATUS_OPEN]] = STATUS_CONTACT
         results[s.pair.name] = SurfaceResult(
             name=s.pair.name, tags=s.pair.tags, obstacle=getattr(s.pair, "obstacle", None), pressure=pressure,

@@ -467,16 +467,13 @@ class ContactSurfaces:
             if s.n_points:
                 point_gap = np.full(s.n_points, IDLE_GAP_MM)
                 awake = np.flatnonzero(s.points_awake)
-                if awake.size == 0:
-                    gaps.append(point_gap)
-                    normals.append(s.point_normals)
-                    continue
-                foot = s.point_faces.project(s.points[awake], u)
-                slots = self.slot_offset[k] + body.size + awake
-                # the force on the body: along the obstacle's normal at the point, spread by +N_b(xi)
-                reactions.append((np.repeat(slots, foot.face_nodes.shape[1]), foot.face_nodes.ravel(),
-                                  foot.shape.ravel()))
-                point_gap[awake] = foot.distance
+                if awake.size:
+                    foot = s.point_faces.project(s.points[awake], u)
+                    slots = self.slot_offset[k] + body.size + awake
+                    # the force on the body: along the obstacle's normal at the point, spread by +N_b(xi)
+                    reactions.append((np.repeat(slots, foot.face_nodes.shape[1]), foot.face_nodes.ravel(),
+                                      foot.shape.ravel()))
+                    point_gap[awake] = foot.distance
                 gaps.append(point_gap)
                 normals.append(s.point_normals)
         if reactions:
