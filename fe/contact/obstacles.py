@@ -203,13 +203,19 @@ class PrismaticCurve(Obstacle):
 
     `refine(xy, foot) -> (foot_exact, normal_exact)` (optional) replaces the polyline foot
     points by exact ones of the curve the polyline samples; normal_exact (k, 2) is the unit
-    normal pointing out of the enclosed region. Then d = +-(xy - foot_exact) . normal_exact.
+    normal pointing out of the enclosed region. Then d = +-(xy - foot_exact) . normal_exact;
+    with `refine_within_mm`, only for the points that close to the polyline (the others keep the
+    polyline's foot and normal: their distance is off by at most the polyline's sagitta, which
+    matters for a contact only near it).
     """
 
     def __init__(self, vertices: np.ndarray, body: str = "outside",
                  refine: RefineCallback | None = None, smooth_angle_rad: float = 0.2,
-                 neighbours: int = 8) -> None:
+                 neighbours: int = 8, refine_within_mm: float = np.inf) -> None:
         self.smooth_angle_rad = float(smooth_angle_rad)
+        self.refine_within_mm = float(refine_within_mm)
+        if not self.refine_within_mm > 0.0:
+            raise FEInputError("PrismaticCurve.refine_within_mm", refine_within_mm, "a length > 0 in mm (inf: all)")
         v = np.asarray(vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] != 2 or not np.all(np.isfinite(v)):
             raise FEInputError("PrismaticCurve.vertices", f"shape {v.shape}", "a finite (n, 2) array in mm")
@@ -267,7 +273,7 @@ class PrismaticCurve(Obstacle):
 
     @classmethod
     def rotational(cls, pattern: np.ndarray, count: int, body: str = "outside",
-                   refine: RefineCallback | None = None) -> PrismaticCurve:
+                   refine: RefineCallback | None = None, refine_within_mm: float = np.inf) -> PrismaticCurve:
         """Closed curve from one angular period repeated `count` times about the z axis.
 
         `pattern` (n, 2) covers one period [theta0, theta0 + 2 pi / count) in order of
@@ -281,7 +287,8 @@ class PrismaticCurve(Obstacle):
         c, s = np.cos(angles), np.sin(angles)
         x = c[:, None] * pattern[None, :, 0] - s[:, None] * pattern[None, :, 1]
         y = s[:, None] * pattern[None, :, 0] + c[:, None] * pattern[None, :, 1]
-        return cls(np.column_stack([x.ravel(), y.ravel()]), body=body, refine=refine)
+        return cls(np.column_stack([x.ravel(), y.ravel()]), body=body, refine=refine,
+                   refine_within_mm=refine_within_mm)
 
     def _project(self, xy: np.ndarray, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Parameters t and squared distances of points xy (k, 2) on segments cand (k, c)."""
@@ -329,20 +336,20 @@ class PrismaticCurve(Obstacle):
         interior = (t > 0.0) & (t < 1.0)
         pseudo = np.where(interior[:, None], self._seg_normal[seg], self._vertex_normal[at_vertex])
         rel = xy - foot
-        if self.refine is None:
-            outside = np.einsum("ij,ij->i", rel, pseudo) >= 0.0
-            s_out = np.where(outside, dist, -dist)        # signed distance out of the region
-            smooth = ((1.0 - t)[:, None] * self._end_normals[0][seg]
-                      + t[:, None] * self._end_normals[1][seg])
-            grad = smooth / np.linalg.norm(smooth, axis=1)[:, None]
-            sharp = ~interior & ~self._smooth_vertex[at_vertex] & (dist > 1e-13 * self._spacing)
-            grad[sharp] = rel[sharp] / s_out[sharp, None]
-        else:
-            foot_exact, grad = self.refine(xy, foot)
-            foot_exact = np.asarray(foot_exact, dtype=float).reshape(xy.shape)
-            grad = np.asarray(grad, dtype=float).reshape(xy.shape)
-            grad = grad / np.linalg.norm(grad, axis=1)[:, None]
-            s_out = np.einsum("ij,ij->i", xy - foot_exact, grad)
+        outside = np.einsum("ij,ij->i", rel, pseudo) >= 0.0
+        s_out = np.where(outside, dist, -dist)        # signed distance out of the region
+        smooth = ((1.0 - t)[:, None] * self._end_normals[0][seg]
+                  + t[:, None] * self._end_normals[1][seg])
+        grad = smooth / np.linalg.norm(smooth, axis=1)[:, None]
+        sharp = ~interior & ~self._smooth_vertex[at_vertex] & (dist > 1e-13 * self._spacing)
+        grad[sharp] = rel[sharp] / s_out[sharp, None]
+        near = np.flatnonzero(dist <= self.refine_within_mm) if self.refine is not None else []
+        if len(near):
+            foot_exact, grad_exact = self.refine(xy[near], foot[near])
+            foot_exact = np.asarray(foot_exact, dtype=float).reshape(-1, 2)
+            grad_exact = np.asarray(grad_exact, dtype=float).reshape(-1, 2)
+            grad[near] = grad_exact / np.linalg.norm(grad_exact, axis=1)[:, None]
+            s_out[near] = np.einsum("ij,ij->i", xy[near] - foot_exact, grad[near])
         normal = np.zeros_like(p)
         normal[:, :2] = self._sign * grad
         return self._sign * s_out, normal

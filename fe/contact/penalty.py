@@ -12,7 +12,8 @@ the potential energy 1/2 u.K u - f.u + sum_a eps A_a / 2 min(0, g_a)^2 (which st
 contact set from cycling), until the contact set repeats and the displacement update is
 below `tol_u_mm`. The penetration of the result is p/eps, so the
 result approaches the exact one as eps grows. Obstacle points (`ContactPair.obstacle_points_mm`)
-are rows from the start.
+are rows from the start, and the node rows they cover (`ContactPair.obstacle_point_cover`) are
+handed over to them anew at each Newton iteration (the first displacement is the unconstrained one).
 """
 from __future__ import annotations
 
@@ -59,13 +60,13 @@ def solve_contact_penalty(mesh: TetMesh, system: LinearSystem, load: np.ndarray,
     t_start = time.perf_counter()
     surfaces = ContactSurfaces(mesh, pairs, rows)
     u = system.solve(load)
-    surfaces.wake_points(u, np.inf)         # obstacle points take part from the start here
     lam = np.zeros(surfaces.n_rows)
     previous: np.ndarray | None = None
     used_normal: np.ndarray | None = None
     energy = _energy(system, surfaces, load, eps)
-    e_u = energy(u)
     for iteration in range(1, max_iterations + 1):  # noqa: B007 (the count is reported)
+        surfaces.wake_points(u, np.inf)         # obstacle points take part from the start here
+        e_u = energy(u)                          # with the rows handed over at u
         slot_gap, slot_normal = surfaces.evaluate(u)
         g = surfaces.row_gaps(slot_gap)
         contact = np.flatnonzero(g < 0.0)

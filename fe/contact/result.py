@@ -127,8 +127,10 @@ class ContactResult:
 def compute_residuals(surfaces: ContactSurfaces, lam: np.ndarray, slot_gap: np.ndarray,
                       slot_normal: np.ndarray, used_normal: np.ndarray) -> ContactResiduals:
     """Residuals of multipliers lam (n_rows,) N against gaps/normals at the current u (row
-    gaps include the compression of Winkler layers; nodal penetration counts the hard pairs, without spring or layer)."""
+    gaps include the compression of Winkler layers; nodal penetration counts the hard pairs, without spring or layer;
+    rows handed over to obstacle points count as unloaded: their load moves to the points in the next step)."""
     g = surfaces.effective_gaps(slot_gap, lam)
+    lam = np.where(surfaces.row_handed, 0.0, lam)
     loaded = np.abs(surfaces.weights.T @ lam) > 0.0
     active = lam > 0.0
     hard_gap = slot_gap[surfaces.slot_hard & surfaces.slot_on_body]

@@ -69,14 +69,21 @@ displacement, w = g(u_s) + B^T (u0 - u_s) + C lambda (minus the interfaces' D la
 the carried contact set as the LCP's first guess and no probing, and the steps after it are
 Newton steps (unless the curvature policy is OFF).
 
-Obstacle points (`fe.contact.ContactPair.obstacle_points_mm`) join once the other rows have
-converged: while a body slides into place over a small rounding (tens of micrometres on the
-seed gear), the points' feet run over the body's faces and their normals jump (the small gear
-case's squeeze then did not converge in 50 iterations); from the converged state they correct the
-last micrometre. This holds for a start carried over from another mesh too: with the points
-taking part from its first step, the seed's level 2 ran off (penetration 0.07 mm after 29
-iterations, measured). Until then, and for the points then farther than `_POINT_REACH_MM` from
-the faces, their gaps count as `fe.contact.surface.IDLE_GAP_MM`.
+Obstacle points (`fe.contact.ContactPair.obstacle_points_mm`) join once the other rows are
+within tolerance (on a Newton step too, if its defect is below `_WAKE_DEFECT_TOLERANCES`, and
+then from its plain state, which is in exact equilibrium with the multipliers: the seed's level
+3 stalled for 50 iterations at residuals of 1e-9 mm, with Newton defects of 1e-7 mm that the
+plain finish waits for): while a body slides into place over a small rounding (tens of
+micrometres on the seed gear), the points' feet run over the body's faces and their normals jump
+(the small gear case's squeeze then did not converge in 50 iterations); from the converged state
+they correct the last micrometre. This holds for a start carried over from another mesh too:
+with the points taking part from its first step, the seed's level 2 ran off (penetration 0.07 mm
+after 29 iterations, measured). Until then, and for the points then farther than
+`_POINT_REACH_MM` from the faces, their gaps count as `fe.contact.surface.IDLE_GAP_MM`. When
+they join, the node rows within that reach whose foot lies where they stand for the obstacle
+(`ContactPair.obstacle_point_cover`) are left to them: with both kinds of rows on the rounding
+the seed's point phase failed on 4 of 15 level meshes, three times on the same mesh; with the
+hand-over that mesh converged in 13 iterations to the same forces.
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
 normals moved by <= tol_normal since the last solve. Otherwise FEContactError with the
@@ -117,6 +124,16 @@ _SECANT_FLOOR_TOLERANCES = 10.0
 #: Obstacle points farther than this from the faces when they join stay out (mm): the
 #: corrections after the node rows' convergence are micrometres.
 _POINT_REACH_MM = 0.01
+#: The obstacle points join at a state within tolerance whose Newton defect (the distance to the
+#: step's plain state, mm) is at most this many gap tolerances: the plain finish waits for 0.1,
+#: which the seed's level 3 did not reach in 50 iterations (defects of 4e-8 to 4e-7 mm at
+#: residuals of 1e-9 mm), and points joining at a defect of 1.6e-5 mm sent a level-2 mesh off
+#: (the ring's sliding, which the Newton steps were still settling).
+_WAKE_DEFECT_TOLERANCES = 10.0
+#: Once the obstacle points have joined, a residual above this (mm), left after the step's
+#: halvings, ends the solve as diverging: the points correct micrometres, and a seed level-2
+#: mesh whose point phase reached 0.04 mm ran on to 1 mm over 6 minutes of ever more columns.
+_POINTS_LOST_MM = 0.01
 #: A step whose residual grew by more than this factor is halved (at most _MAX_BACKTRACKS times).
 _BACKTRACK_GROWTH = 10.0
 _MAX_BACKTRACKS = 4
@@ -256,6 +273,7 @@ class _DualIteration:
         self.backtracks = 0
         self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
         self.points_idle = surfaces.point_rows.size > 0     # obstacle points join later (module docstring)
+        self.points_woken = False
         self.lam[surfaces.point_rows] = 0.0
 
     @property
@@ -293,16 +311,20 @@ class _DualIteration:
         return self.within_tolerance() and self.coupling is None
 
     def wake_points(self) -> bool:
-        """Let the obstacle points join at a converged state (module docstring); True if they
-        did, with the step history reset (their first gaps are no growth of the residual)."""
-        if not self.points_idle:
+        """Let the obstacle points join at a state within tolerance (module docstring), from the
+        plain state of a Newton step; True if they did, with the step history reset (their first
+        gaps are no growth of the residual)."""
+        if not self.points_idle or self.defect > _WAKE_DEFECT_TOLERANCES * self.opt.tol_gap_mm:
             return False
-        self.points_idle = False
+        self.points_idle, self.points_woken = False, True
+        if self.coupling is not None:           # from the plain state of a Newton step (exact equilibrium)
+            self.u, self.previous_coupling, self.coupling, self.defect = self.u_plain, self.coupling, None, 0.0
         self.before, self.previous_merit, self.best_merit, self.slow = None, np.inf, np.inf, False
         with self._timed("geometry"):
-            woken = self.surfaces.wake_points(self.u, _POINT_REACH_MM)
+            woken, handed = self.surfaces.wake_points(self.u, _POINT_REACH_MM)
         self.progress.say(f"{woken} of {self.surfaces.point_rows.size} obstacle points join "
-                          f"(those within {_POINT_REACH_MM * 1e3:g} um of the faces)")
+                          f"(those within {_POINT_REACH_MM * 1e3:g} um of the faces); "
+                          f"{handed} node rows left to them")
         return True
 
     def finish_on_plain_step(self) -> bool:
@@ -351,9 +373,11 @@ class _DualIteration:
         """Raise FEContactError when diverging or out of iterations; note a slow step."""
         r = self.residuals
         merit = max(r.max_penetration, r.max_active_gap)
-        if (iteration == self.opt.max_iterations or not np.isfinite(merit)
+        points_lost = self.points_woken and merit > _POINTS_LOST_MM
+        if (iteration == self.opt.max_iterations or not np.isfinite(merit) or points_lost
                 or merit > max(1e3 * self.best_merit, _DIVERGED_MM)):
-            reason = "diverging" if iteration < self.opt.max_iterations else "not converged"
+            reason = ("diverging after the obstacle points joined" if points_lost else
+                      "diverging" if iteration < self.opt.max_iterations else "not converged")
             raise FEContactError(f"contact {reason} after {iteration} iterations", r.as_dict())
         self.slow = iteration >= 2 and merit > 0.5 * self.previous_merit
         self.previous_merit, self.best_merit = merit, min(self.best_merit, merit)
@@ -365,8 +389,9 @@ class _DualIteration:
         self.previous_coupling, self.coupling = self.coupling or self.previous_coupling, None
         if self.stiff and not self.about_displacement:    # a carried start's first step is a plain one
             with self._timed("curvature"):
+                held = np.where(self.surfaces.row_handed, 0.0, self.lam)     # handed-over rows let go
                 self.coupling = curvature_coupling(self.surfaces, self.system, self.u,
-                                                   self.surfaces.weights.T @ self.lam, self.previous_coupling)
+                                                   self.surfaces.weights.T @ held, self.previous_coupling)
             self.n_curvature_solves += 0 if self.coupling is None else self.coupling.n_solves
         mean_normal = self.used_normal is not None and self.slow and self.coupling is None
         self.force_normal = (unit_rows(0.5 * (self.used_normal + self.slot_normal)) if mean_normal
@@ -503,9 +528,9 @@ def solve_contact(mesh: TetMesh, system: LinearSystem, load: np.ndarray, pairs: 
                        f"initial solve {state.timings['initial_solve']:.2f} s")
     for iteration in range(opt.max_iterations + 1):
         state.evaluate_gaps(iteration)
+        if state.within_tolerance() and state.wake_points():
+            continue
         if state.converged():
-            if state.wake_points():
-                continue
             break
         if state.finish_on_plain_step() or state.backtrack():
             continue

@@ -37,6 +37,13 @@ rigid, and -n_m where the point touches (the face normal turned with every step 
 and the seed's iteration did not settle with it). Their row area is
 the share of the obstacle's surface a point stands for; their loads are in the pair's nodal
 forces, force and moment, not in its nodal pressure or tag forces.
+
+Where the points stand for the obstacle (`obstacle_point_cover`, e.g. the rounding they sit
+on), the node rows whose obstacle foot x_I - d_I n_I lies there are handed over to the points
+when they take part (`ContactSurfaces.wake_points`): their row gap counts as `IDLE_GAP_MM`.
+Both kinds of rows would otherwise hold the same rounding, the node rows with normals that
+turn by s / rho as a node slides by s over it, and the redundant pair of rows with different
+normals is what the seed's iteration did not settle with.
 """
 from __future__ import annotations
 
@@ -111,7 +118,10 @@ class ContactPair:
     obstacle_points_mm: None, or points (k, 3) mm on the obstacle's surface where it is sharper
     than the faces (roundings, edges), each also held outside the deformed faces (module
     docstring), with `obstacle_point_area_mm2` the share of the obstacle's surface each stands
-    for (mm^2; the rows' pressure is lambda_p / area). Hard pairs only.
+    for (mm^2; the rows' pressure is lambda_p / area). Hard pairs only;
+    obstacle_point_cover: None, or where on the obstacle the points stand for its surface,
+    feet (k, 3) mm on the obstacle -> (k,) bool: the node rows whose obstacle foot lies there
+    are left to the points once they take part (module docstring).
     """
 
     obstacle: Obstacle
@@ -122,6 +132,7 @@ class ContactPair:
     rows: RowKind | None = None
     obstacle_points_mm: np.ndarray | None = None
     obstacle_point_area_mm2: float = 1.0
+    obstacle_point_cover: Callable[[np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.obstacle, Obstacle):
@@ -143,6 +154,10 @@ class ContactPair:
                 raise FEInputError("ContactPair.obstacle_points_mm", f"{points.shape[0]} points",
                                    "None on a pair with a foundation (obstacle points are hard rows)")
             object.__setattr__(self, "obstacle_points_mm", points)
+        cover = self.obstacle_point_cover
+        if cover is not None and (not callable(cover) or self.obstacle_points_mm is None):
+            raise FEInputError("ContactPair.obstacle_point_cover", cover,
+                               "None, or a function of feet (k, 3) mm -> (k,) bool on a pair with obstacle points")
         area = self.obstacle_point_area_mm2
         if not (isinstance(area, (int, float)) and np.isfinite(area) and area > 0):
             raise FEInputError("ContactPair.obstacle_point_area_mm2", area, "a finite area > 0 in mm^2")
@@ -429,6 +444,7 @@ class ContactSurfaces:
         self.slot_on_body = np.concatenate([s.on_body for s in self.surfaces])
         self.point_rows = np.concatenate([self.row_offset[k + 1] - np.arange(s.n_points, 0, -1)
                                           for k, s in enumerate(self.surfaces)]).astype(np.int64)
+        self.row_handed = np.zeros(self.n_rows, dtype=bool)   # node rows left to obstacle points
         self.weights = sp.block_diag([s.weights for s in self.surfaces], format="csr")
         self.weights.sort_indices()
         coo = self.weights.tocoo()
@@ -481,15 +497,27 @@ class ContactSurfaces:
             self._reaction = sp.csr_matrix((vals, (rows, cols)), shape=(self.n_slots, self.mesh.n_nodes))
         return np.concatenate(gaps), np.concatenate(normals)
 
-    def wake_points(self, u: np.ndarray, within_mm: float) -> int:
+    def wake_points(self, u: np.ndarray, within_mm: float) -> tuple[int, int]:
         """Let the obstacle points within `within_mm` of the deformed faces take part from now
-        on (the others keep the idle gap); returns how many did."""
+        on (the others keep the idle gap), and hand the node rows within `within_mm` too whose
+        obstacle foot at x + u lies where the points stand for the obstacle
+        (`ContactPair.obstacle_point_cover`) over to them (the farther ones keep guarding);
+        returns how many points woke and how many rows were handed over."""
+        disp = np.asarray(u).reshape(-1, 3)
         woken = 0
-        for s in self.surfaces:
-            if s.n_points:
-                s.points_awake = s.point_faces.project(s.points, u).distance < within_mm
-                woken += int(s.points_awake.sum())
-        return woken
+        for k, s in enumerate(self.surfaces):
+            if not s.n_points:
+                continue
+            s.points_awake = s.point_faces.project(s.points, u).distance < within_mm
+            woken += int(s.points_awake.sum())
+            cover = s.pair.obstacle_point_cover
+            if cover is not None:
+                nodes = s.row_nodes[:s.row_nodes.size - s.n_points]
+                x = self.mesh.points[nodes] + disp[nodes]
+                d, n = s.pair.obstacle.evaluate(x)
+                handed = np.asarray(cover(x - np.asarray(d)[:, None] * n), dtype=bool) & (np.asarray(d) < within_mm)
+                self.row_handed[self.row_offset[k]:self.row_offset[k] + nodes.size] = handed
+        return woken, int(self.row_handed.sum())
 
     def _laws(self) -> Iterable[tuple[ForceLaw, slice]]:
         for k, s in enumerate(self.surfaces):
@@ -521,8 +549,9 @@ class ContactSurfaces:
         return self.row_gaps(slot_gap) + self.interface_deflection(lam)
 
     def row_gaps(self, slot_gap: np.ndarray) -> np.ndarray:
-        """Row gaps g_a = sum_I W_aI d_I (n_rows,) in mm."""
-        return self.weights @ slot_gap
+        """Row gaps g_a = sum_I W_aI d_I (n_rows,) in mm; `IDLE_GAP_MM` on the rows handed
+        over to obstacle points (`wake_points`)."""
+        return np.where(self.row_handed, IDLE_GAP_MM, self.weights @ slot_gap)
 
     def support_min(self, slot_values: np.ndarray) -> np.ndarray:
         """Minimum of a slot field over each row's support (n_rows,)."""

@@ -4,7 +4,9 @@ A rigid cylinder of radius 0.03 mm is pressed 2 um into the top of a block meshe
 P2 faces (node spacing 0.045 mm), its axis over a node or between nodes. With node rows only,
 a cylinder between nodes passes through the face and carries nothing; with points on the
 cylinder as rows, no point of it (checked on a denser set, independent of the rows) lies
-inside the deformed faces and it carries a load wherever it sits.
+inside the deformed faces and it carries a load wherever it sits. Handing the node rows whose
+foot lies on the points' arc over to the points (`obstacle_point_cover`) leaves the load and
+the penetration as they are.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import pytest
 import fe
 from fe.contact import ContactOptions, ContactPair, RowKind, solve_contact, solve_contact_penalty
 from fe.contact.master import MasterSurface
+from fe.contact.surface import IDLE_GAP_MM, ContactSurfaces
 from fe.contact.obstacles import Cylinder
 
 RADIUS = 0.03
@@ -23,23 +26,46 @@ OFFSETS = (0.0, 0.01125, 0.0225, 0.03375)      # of the axis from a corner node,
 MATERIAL = fe.Material(200000.0, 0.3)
 
 
+HALF_ARC_RAD = 0.6
+
+
 def _arc(x_axis: float, n_angle: int, n_z: int) -> np.ndarray:
-    angle = np.linspace(-0.5 * np.pi - 0.6, -0.5 * np.pi + 0.6, n_angle)
+    angle = np.linspace(-0.5 * np.pi - HALF_ARC_RAD, -0.5 * np.pi + HALF_ARC_RAD, n_angle)
     return np.array([[x_axis + RADIUS * np.cos(a), BLOCK[1] + RADIUS + RADIUS * np.sin(a), z]
                      for z in np.linspace(0.0, BLOCK[2], n_z) for a in angle])
 
 
-def _press(offset: float, with_points: bool, penalty_mpa_per_mm: float | None = None) -> tuple[float, float]:
-    """(line load N/mm on the block, deepest cylinder point inside the deformed top face, mm),
-    by the dual method or, with `penalty_mpa_per_mm`, by the penalty method."""
+def _on_arc(x_axis: float):
+    """Feet (k, 3) on the cylinder -> True on the points' arc."""
+    def cover(feet: np.ndarray) -> np.ndarray:
+        angle = np.arctan2(feet[:, 1] - BLOCK[1] - RADIUS, feet[:, 0] - x_axis)
+        return np.abs(angle + 0.5 * np.pi) <= HALF_ARC_RAD
+    return cover
+
+
+def _pair(offset: float, with_points: bool, cover: bool = False) -> ContactPair:
+    x_axis = 0.45 + offset
+    return ContactPair(Cylinder(RADIUS, (x_axis, BLOCK[1] + RADIUS, 0.0)), "ymax", rows="nodal",
+                       obstacle_points_mm=_arc(x_axis, 121, 5) if with_points else None,
+                       obstacle_point_area_mm2=RADIUS * 0.01 * BLOCK[2] / 4,
+                       obstacle_point_cover=_on_arc(x_axis) if cover else None)
+
+
+def _block() -> tuple[fe.TetMesh, fe.LinearSystem]:
     mesh = fe.primitives.box(BLOCK, (10, 5, 1), order=2)
     held = (fe.Constraints(mesh).symmetry("zmin").symmetry("zmax").fix("ymin", [1], APPROACH)
             .fix("xmin", [0], 0.0))
-    system = fe.LinearSystem(fe.assemble_stiffness(mesh, MATERIAL), held)
+    return mesh, fe.LinearSystem(fe.assemble_stiffness(mesh, MATERIAL), held)
+
+
+def _press(offset: float, with_points: bool, penalty_mpa_per_mm: float | None = None,
+           cover: bool = False) -> tuple[float, float]:
+    """(line load N/mm on the block, deepest cylinder point inside the deformed top face, mm),
+    by the dual method or, with `penalty_mpa_per_mm`, by the penalty method; `cover`: the node
+    rows on the points' arc handed over to the points."""
+    mesh, system = _block()
     x_axis = 0.45 + offset
-    points = _arc(x_axis, 121, 5) if with_points else None
-    pair = ContactPair(Cylinder(RADIUS, (x_axis, BLOCK[1] + RADIUS, 0.0)), "ymax", rows="nodal",
-                       obstacle_points_mm=points, obstacle_point_area_mm2=RADIUS * 0.01 * BLOCK[2] / 4)
+    pair = _pair(offset, with_points, cover)
     if penalty_mpa_per_mm is None:
         result = solve_contact(mesh, system, np.zeros(mesh.n_dofs), pair, ContactOptions(rows="nodal"))
         assert result.residuals.max_penetration <= 1e-8
@@ -76,11 +102,37 @@ def test_obstacle_points_agree_with_the_penalty_method():
     assert abs(stiff / exact - 1.0) < 0.1 * abs(soft / exact - 1.0) and stiff == pytest.approx(exact, rel=0.01)
 
 
+def test_node_rows_on_the_points_arc_are_handed_over():
+    """At the start (u = 0) the top-face nodes within the arc's span of the cylinder axis,
+    |x - x_axis| <= R sin(0.6), have their foot on the arc; only they are handed over."""
+    mesh, _ = _block()
+    surfaces = ContactSurfaces(mesh, _pair(0.0, with_points=True, cover=True), RowKind.NODAL)
+    top = np.unique(mesh.faces("ymax"))
+    expected = int(np.sum(np.abs(mesh.points[top, 0] - 0.45) <= RADIUS * np.sin(HALF_ARC_RAD)))
+    woken, handed = surfaces.wake_points(np.zeros(mesh.n_dofs), np.inf)
+    assert expected > 0 and handed == expected and woken == surfaces.point_rows.size
+    assert np.all(surfaces.row_gaps(surfaces.evaluate(np.zeros(mesh.n_dofs))[0])[surfaces.row_handed] == IDLE_GAP_MM)
+
+
+def test_handed_over_rows_leave_the_load_and_the_penetration():
+    """With the node rows on the arc left to the points, the load is the points' own (1 %) over
+    a node and between nodes, no point of the cylinder is inside the faces, and the penalty method
+    with the same hand-over converges to it."""
+    for offset in (0.0, OFFSETS[2]):
+        load, depth = _press(offset, with_points=True)
+        handed, handed_depth = _press(offset, with_points=True, cover=True)
+        assert handed_depth < 1e-5 and handed == pytest.approx(load, rel=0.01)
+    stiff, _ = _press(OFFSETS[2], with_points=True, penalty_mpa_per_mm=1e10, cover=True)
+    assert stiff == pytest.approx(handed, rel=0.01)
+
+
 @pytest.mark.parametrize("kwargs, field", [
     ({"obstacle_points_mm": np.zeros((3, 2))}, "obstacle_points_mm"),
     ({"obstacle_points_mm": np.full((1, 3), np.nan)}, "obstacle_points_mm"),
     ({"obstacle_points_mm": np.zeros((1, 3)), "foundation_modulus_mpa_per_mm": 1.0}, "obstacle_points_mm"),
     ({"obstacle_point_area_mm2": 0.0}, "obstacle_point_area_mm2"),
+    ({"obstacle_points_mm": np.zeros((1, 3)), "obstacle_point_cover": "rounding"}, "obstacle_point_cover"),
+    ({"obstacle_point_cover": lambda feet: np.ones(len(feet), dtype=bool)}, "obstacle_point_cover"),
 ])
 def test_bad_obstacle_points_are_refused(kwargs, field):
     with pytest.raises(fe.FEInputError, match=f"ContactPair.{field}"):

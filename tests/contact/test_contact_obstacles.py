@@ -95,6 +95,14 @@ def test_polyline_ellipse_and_exact_refine():
     d_ref, n_ref = PrismaticCurve(xy, body="inside", refine=ellipse_projection(a, b)).evaluate(q)
     assert np.max(np.abs(d_ref + exact)) < 1e-10
     assert np.max(np.linalg.norm(n_ref + n_poly, axis=1)) < 2.0 * chord / rho_min
+    # refined only within 0.1 mm: exact there, the polyline's values beyond
+    within = 0.1
+    d_near, n_near = PrismaticCurve(xy, body="inside", refine=ellipse_projection(a, b),
+                                    refine_within_mm=within).evaluate(q)
+    near = np.abs(d_poly) <= within
+    assert 0 < near.sum() < near.size
+    assert np.max(np.abs(d_near[near] + exact[near])) < 1e-10
+    assert np.array_equal(d_near[~near], -d_poly[~near]) and np.array_equal(n_near[~near], -n_poly[~near])
 
 
 def test_polygon_square_sharp_corners():
@@ -154,5 +162,7 @@ def test_input_errors():
         Sphere(-1.0)
     with pytest.raises(FEInputError, match="vertices"):
         PrismaticCurve([[0, 0], [1, 1]])
+    with pytest.raises(FEInputError, match="refine_within_mm"):
+        PrismaticCurve([[0, 0], [1, 0], [0, 1]], refine_within_mm=0.0)
     with pytest.raises(FEInputError, match="points"):
         Plane().evaluate(np.zeros((4, 2)))
