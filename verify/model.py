@@ -50,7 +50,8 @@ The circular spline is a rigid prismatic obstacle of its exact internal outline 
 with exact refinement of the foot points); every tooth surface of the model may touch it. Its
 tip roundings, smaller than the tooth faces, also carry rows of their own ([verify]
 rounding_rows, `verify.tip_indentation.rounding_rows`): points held outside the deformed
-flexspline faces, so that no rounding presses into a face between its nodes.
+flexspline faces, so that no rounding presses into a face between its nodes; the flexspline
+nodes whose foot lies on a rounding leave it to them (`verify.tip_indentation.RoundingCover`).
 Stages: the model is solved in named stages, each a contact solve with its own pairs and
 options that starts from the result of another stage (`Stage`, `FEModel.solve_stage`):
 "wave_generator" (the wave generator alone: the reference without the circular spline, and
@@ -235,11 +236,20 @@ def _rotated(obstacle: Obstacle, angle_rad: float) -> Obstacle:
     return obstacle if angle_rad == 0.0 else Transformed(obstacle, angle_rad)
 
 
+#: Flexspline nodes within this distance (mm) of the circular spline's outline polyline get the
+#: exact foot point and normal (`gear.contours.circular_spline_foot`); farther ones the
+#: polyline's, off by its sagitta (0.1 um at the 0.03 mm roundings, 5 um spacing, 0.1 % of such
+#: a gap): 50 times the squeeze's candidate gap.
+EXACT_FOOT_WITHIN_MM = 0.1
+
+
 def circular_spline_obstacle(pair: MeshingPair, spacing_mm: float, wg_angle_rad: float = 0.0) -> Obstacle:
-    """The rigid internal outline (Z_c copies of one pitch, exact foot-point refinement),
-    turned as the circular spline is at wave-generator angle `wg_angle_rad` (rad)."""
+    """The rigid internal outline (Z_c copies of one pitch, exact foot-point refinement within
+    `EXACT_FOOT_WITHIN_MM` of it), turned as the circular spline is at wave-generator angle
+    `wg_angle_rad` (rad)."""
     outline = PrismaticCurve.rotational(circular_spline_pattern(pair, spacing_mm), pair.circular.teeth,
-                                        body="inside", refine=lambda xy, _foot: circular_spline_foot(pair, xy))
+                                        body="inside", refine=lambda xy, _foot: circular_spline_foot(pair, xy),
+                                        refine_within_mm=EXACT_FOOT_WITHIN_MM)
     return _rotated(outline, circular_spline_rotation_rad(pair.design, wg_angle_rad))
 
 
@@ -422,10 +432,13 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
                                      clearance_mm=0.5 * spec.radial_clearance_mm),
                           SurfacePair(prefix + BORE_FACE_TAG, RACE_TAGS["outer"], name=WAVE_GENERATOR_STAGE))
     tooth_tags = tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags)
-    points, area = rounding_rows(pair, mesh, tooth_tags, wg_angle_rad) if settings.rounding_rows else (None, 1.0)
+    rows = rounding_rows(pair, mesh, tooth_tags, wg_angle_rad) if settings.rounding_rows else None
+    held = rows is not None and rows.cover is not None
     circular_spline = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
                                   tooth_tags, name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint,
-                                  obstacle_points_mm=points, obstacle_point_area_mm2=area)
+                                  obstacle_points_mm=rows.points_mm if held else None,
+                                  obstacle_point_area_mm2=rows.point_area_mm2 if held else 1.0,
+                                  obstacle_point_cover=rows.cover if held else None)
     compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
     squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm,
                              curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,

@@ -33,10 +33,13 @@ unknown keys and out-of-range values raise InputError naming the key. Units: MPa
             rounding smaller than the faces cannot press into a face between its nodes; false
             leaves only the node rows (the rounding then reached 0.3-1.2 um into the seed's
             faces, and the tooth forces moved with where the nodes fell),
-            level_start: where the contact stages of each finer mesh level start,
-            "previous_level" (default: the previous level's converged contact carried over to
-            the finer mesh, `fe.contact.transferred_start`) or "cold" (as level 1 does, from the
-            unloaded rim); the converged result is the same, only the time differs
+            level_start: where the contact stages of each finer mesh level start, "cold"
+            (default: as level 1 does, from the unloaded rim) or "previous_level" (the previous
+            level's converged contact carried over to the finer mesh,
+            `fe.contact.transferred_start`); the converged result is the same, only the time
+            and the robustness differ: with the rounding rows the carried start's point phase
+            ran off on three of the seed's level meshes of three, the cold start converged on
+            each of them
 """
 from __future__ import annotations
 
@@ -100,7 +103,7 @@ class VerifyOptions(Section, section="verify"):
     obstacle_spacing_mm: float = setting(float, 0.005, low=0.0, low_open=True, high=0.1)
     contact_constraint: RowKind = setting(RowKind, RowKind.NODAL)
     rounding_rows: bool = setting(bool, True)
-    level_start: LevelStart = setting(LevelStart, LevelStart.PREVIOUS_LEVEL)
+    level_start: LevelStart = setting(LevelStart, LevelStart.COLD)
     bearing_modulus_mpa_per_mm: float | None = setting(float, optional=True, low=0.0, low_open=True,
                                                        high=1e7)
 

@@ -15,11 +15,16 @@ on its faces (mm). A resolved contact has no indentation; the rows' tolerance is
 `rounding_rows` gives the contact model ([verify] rounding_rows) points on the same arcs,
 `ROW_SPACING_MM` apart along each and at heights half a tooth-face edge apart through the
 model's width (both ends included), to hold outside the faces as contact rows: the check's
-points (other spacing, other heights) then test those rows rather than repeat them.
+points (other spacing, other heights) then test those rows rather than repeat them. The
+roundings are theirs (`RoundingCover`): a flexspline node whose foot on the circular spline
+lies on a rounding leaves it to them once they take part.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.spatial import cKDTree
 
 import fe
 from common.rotation import rotate_xy
@@ -83,16 +88,39 @@ def tip_indentation_mm(pair: MeshingPair, mesh: fe.TetMesh, u: np.ndarray, wg_an
     return out
 
 
+class RoundingCover:
+    """Whether feet (k, 3) mm on the circular spline lie on one of its tip roundings: within
+    one row spacing, in the section plane, of the rows' points `points_xy` (k, 2) mm (the
+    circular spline is prismatic along z)."""
+
+    def __init__(self, points_xy: np.ndarray) -> None:
+        self._tree = cKDTree(points_xy)
+
+    def __call__(self, feet_mm: np.ndarray) -> np.ndarray:
+        return self._tree.query(np.asarray(feet_mm)[:, :2])[0] <= ROW_SPACING_MM
+
+
+@dataclass(frozen=True)
+class RoundingRows:
+    """The contact rows on the circular-spline tip roundings (`fe.contact.ContactPair`'s
+    obstacle_points_mm, obstacle_point_area_mm2, obstacle_point_cover)."""
+
+    points_mm: np.ndarray           # (k, 3)
+    point_area_mm2: float           # the share of the rounding surface each point stands for
+    cover: RoundingCover | None     # None when there are no points
+
+
 def rounding_rows(pair: MeshingPair, mesh: fe.TetMesh, tags: tuple[str, ...], wg_angle_rad: float
-                  ) -> tuple[np.ndarray, float]:
-    """Contact-row points (k, 3) mm on the circular-spline tip roundings over the extent of the
-    faces `tags` of `mesh`, and the share of the rounding surface each stands for (mm^2)."""
+                  ) -> RoundingRows:
+    """Contact-row points on the circular-spline tip roundings over the extent of the faces
+    `tags` of `mesh`, the share of the rounding surface each stands for, and the roundings
+    they hold (none for sharp tips)."""
     faces = np.vstack([mesh.faces(t) for t in tags])
     x = mesh.points[np.unique(faces)]
     theta = np.arctan2(x[:, 1], x[:, 0])
     rounding = pair.circular.tip_rounding
     if rounding is None:
-        return np.zeros((0, 3)), 1.0
+        return RoundingRows(np.zeros((0, 3)), 1.0, None)
     per_rounding = int(np.ceil(rounding.length_mm / ROW_SPACING_MM)) + 1
     xy = rounding_points(pair, wg_angle_rad, (float(theta.min()), float(theta.max())), per_rounding)
     corners = mesh.points[faces[:, :3]]
@@ -101,5 +129,5 @@ def rounding_rows(pair: MeshingPair, mesh: fe.TetMesh, tags: tuple[str, ...], wg
     heights = np.linspace(z0, z1, max(2, int(np.ceil((z1 - z0) / (0.5 * edge))) + 1))
     points = np.vstack([np.column_stack([xy, np.full(len(xy), h)]) for h in heights])
     step_z = (z1 - z0) / (heights.size - 1)
-    return points, rounding.length_mm / (per_rounding - 1) * step_z
-
+    return RoundingRows(points, rounding.length_mm / (per_rounding - 1) * step_z,
+                        RoundingCover(xy) if len(xy) else None)

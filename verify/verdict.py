@@ -22,12 +22,12 @@ verdict uses the levels before it (with two levels the GCI takes the formal orde
 safety factor 3), and the report lists the failed level. With one level (``--levels 1``, the
 quick mode for sweeps) the checks have no error bar and say so.
 
-Each finer level starts its contact stages from the previous level's converged contact carried
-over to its mesh (`fe.contact.transferred_start`; the level entry's ``contact_start``;
-``[verify] level_start = "cold"`` starts every level as level 1), which spares the iterations in
-which the rim slides into place; the converged result does not depend on the start. A stage
-that does not converge from it is solved again from the usual start, and the level entry lists
-it (``cold_restarts``).
+Each finer level starts its contact stages as level 1 does, or, with ``[verify] level_start =
+"previous_level"``, from the previous level's converged contact carried over to its mesh
+(`fe.contact.transferred_start`; the level entry's ``contact_start``), which spares the
+iterations in which the rim slides into place; the converged result does not depend on the
+start. A stage that does not converge from a carried start is solved again from the usual
+start, and the level entry lists it (``cold_restarts``).
 """
 from __future__ import annotations
 

@@ -3,7 +3,8 @@
 The end-to-end test compares it with VTK's implicit distance on a loaded state; here: the
 undeformed rim overlaps the circular-spline teeth where its teeth face them (its tip circle is
 outside theirs) and is free at the major axis, a circular spline with sharp tips has none; tooth 0 placed by the rigid kinematics of the major
-axis reaches into the roundings as far as the gap model's outline polylines say.
+axis reaches into the roundings as far as the gap model's outline polylines say; the rounding
+rows' cover holds the rounding arcs and not the flanks beyond them.
 """
 from __future__ import annotations
 
@@ -15,10 +16,10 @@ import pytest
 
 from gear.gap import MeshingPair
 from gear.profile import flexspline_section
-from mesh import build_flexspline_mesh
+from mesh import TOOTH_FACE_TAGS, build_flexspline_mesh
 from verify.case import read_case
 from verify.run import verification_mesh_options
-from verify.tip_indentation import rounding_points, tip_indentation_mm
+from verify.tip_indentation import ROW_SPACING_MM, rounding_points, rounding_rows, tip_indentation_mm
 
 SMALL = Path(__file__).resolve().parents[2] / "cases" / "small_m03_z100.toml"
 
@@ -73,3 +74,22 @@ def test_rigid_kinematics_at_the_major_axis_against_the_outline_polylines(small)
     reference = max(0.0, -float(signed_distance_to_outline(points, outline, material_outside=False).min()))
     print(f"tooth 0 at the major axis: {ours * 1e3:.4f} um, outline polylines {reference * 1e3:.4f} um")
     assert reference > 1e-4 and ours == pytest.approx(reference, abs=2e-5)
+
+
+def test_rounding_rows_cover_the_arcs_and_not_the_flanks(small):
+    """Feet on the tip rounding of the circular-spline tooth at the major axis (its own arc,
+    evaluated densely) are covered; feet on the tangent lines beyond its two ends, three row
+    spacings out (the flank and the tip circle next to the rounding), are not."""
+    _, pair, mesh = small
+    rows = rounding_rows(pair, mesh, tuple(t for t in TOOTH_FACE_TAGS if t in mesh.face_tags), 0.0)
+    rounding = pair.circular.tip_rounding
+    side = np.array([1.0, 1.0 if rounding.evaluate(np.array([0.5]))[0, 1] > 0.0 else -1.0])  # the meshed side
+    arc = rounding.evaluate(np.linspace(0.0, 1.0, 401)) * side
+    ends = rounding.evaluate(np.array([0.0, 1.0])) * side
+    step = np.diff(rounding.evaluate(np.array([0.0, 1e-6, 1.0 - 1e-6, 1.0])) * side, axis=0)[[0, 2]]
+    outward = np.array([-1.0, 1.0])[:, None] * step / np.linalg.norm(step, axis=1)[:, None]
+    beyond = ends + 3.0 * ROW_SPACING_MM * outward
+    z = np.full((len(arc), 1), 0.5 * (mesh.points[:, 2].min() + mesh.points[:, 2].max()))
+    assert rows.cover(np.hstack([arc, z])).all()
+    assert not rows.cover(np.hstack([beyond, z[:2]])).any()
+    assert rows.points_mm.shape[0] > 0 and rows.point_area_mm2 > 0.0

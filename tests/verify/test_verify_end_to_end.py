@@ -201,7 +201,7 @@ def test_passing_case_exits_0(tmp_path, seed_cache):
     ran = [lv for lv in levels if "failed" not in lv]
     assert len(ran) == 3 or ("failed" in levels[-1] and len(ran) == len(levels) - 1)
     assert report["model"]["dof"] == ran[-1]["dof"] >= ran[0]["dof"]
-    assert [lv["contact_start"] for lv in ran] == ["none"] + ["previous level"] * (len(ran) - 1)
+    assert [lv["contact_start"] for lv in ran] == ["none"] * len(ran)          # level_start = "cold", the default
     assert all(c["has_error_bar"] == (len(ran) > 1) for c in report["stress_checks"])
     assert (folder / "convergence.png").exists() and "Verdict per mechanism" in (folder / "report.md").read_text()
 

@@ -32,7 +32,7 @@ def test_seed_settings():
     # the seed runs on its flexible bearing, which is also the default of a case without the key
     assert s.wave_generator is WaveGeneratorModel.BEARING and s.min_yield_margin == 0.5
     assert VerifyOptions.from_table({}).wave_generator is WaveGeneratorModel.BEARING and s.solver is Solver.AUTO
-    assert s.contact_constraint is RowKind.NODAL and s.level_start is LevelStart.PREVIOUS_LEVEL
+    assert s.contact_constraint is RowKind.NODAL and s.level_start is LevelStart.COLD
     assert s.rounding_rows is True and _settings(verify={"rounding_rows": False}).rounding_rows is False
     with pytest.raises(InputError, match="verify.rounding_rows"):
         _settings(verify={"rounding_rows": "yes"})
@@ -40,9 +40,9 @@ def test_seed_settings():
 
 def test_enums_from_their_strings():
     s = _settings(verify={"wave_generator": "prescribed", "solver": "amg-cg", "contact_constraint": "weighted",
-                          "level_start": "cold"})
+                          "level_start": "previous_level"})
     assert (s.wave_generator, s.solver, s.contact_constraint, s.level_start) == (
-        WaveGeneratorModel.PRESCRIBED, Solver.AMG_CG, RowKind.WEIGHTED, LevelStart.COLD)
+        WaveGeneratorModel.PRESCRIBED, Solver.AMG_CG, RowKind.WEIGHTED, LevelStart.PREVIOUS_LEVEL)
     with pytest.raises(InputError, match="verify.solver"):
         _settings(verify={"solver": "umfpack"})
     with pytest.raises(InputError, match="verify.level_start"):
