@@ -38,8 +38,7 @@ unknown keys and out-of-range values raise InputError naming the key. Units: MPa
             level's converged contact carried over to the finer mesh,
             `fe.contact.transferred_start`); the converged result is the same, only the time
             and the robustness differ: with the rounding rows the carried start's point phase
-            ran off on three of the seed's level meshes of three, the cold start converged on
-            each of them
+            ran off on all three seed level meshes tried, the cold start converged on each
 """
 from __future__ import annotations
 

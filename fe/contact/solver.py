@@ -125,10 +125,9 @@ _SECANT_FLOOR_TOLERANCES = 10.0
 #: corrections after the node rows' convergence are micrometres.
 _POINT_REACH_MM = 0.01
 #: The obstacle points join at a state within tolerance whose Newton defect (the distance to the
-#: step's plain state, mm) is at most this many gap tolerances: the plain finish waits for 0.1,
-#: which the seed's level 3 did not reach in 50 iterations (defects of 4e-8 to 4e-7 mm at
-#: residuals of 1e-9 mm), and points joining at a defect of 1.6e-5 mm sent a level-2 mesh off
-#: (the ring's sliding, which the Newton steps were still settling).
+#: step's plain state, mm) is at most this many gap tolerances, so that moving to that plain state
+#: changes the gaps by about the tolerance: the plain finish waits for 0.1, which the seed's
+#: level 3 did not reach in 50 iterations (defects of 4e-8 to 4e-7 mm at residuals of 1e-9 mm).
 _WAKE_DEFECT_TOLERANCES = 10.0
 #: Once the obstacle points have joined, a residual above this (mm), left after the step's
 #: halvings, ends the solve as diverging: the points correct micrometres, and a seed level-2
