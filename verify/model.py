@@ -433,12 +433,10 @@ def build_stages(pair: MeshingPair, mesh: fe.TetMesh, settings: VerifySettings, 
                           SurfacePair(prefix + BORE_FACE_TAG, RACE_TAGS["outer"], name=WAVE_GENERATOR_STAGE))
     tooth_tags = tuple(prefix + t for t in TOOTH_FACE_TAGS if prefix + t in mesh.face_tags)
     rows = rounding_rows(pair, mesh, tooth_tags, wg_angle_rad) if settings.rounding_rows else None
-    held = rows is not None and rows.cover is not None
+    points = {} if rows is None else {"obstacle_points_mm": rows.points_mm, "obstacle_point_area_mm2": rows.point_area_mm2,
+                                      "obstacle_point_cover": rows.cover}
     circular_spline = ContactPair(circular_spline_obstacle(pair, settings.obstacle_spacing_mm, wg_angle_rad),
-                                  tooth_tags, name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint,
-                                  obstacle_points_mm=rows.points_mm if held else None,
-                                  obstacle_point_area_mm2=rows.point_area_mm2 if held else 1.0,
-                                  obstacle_point_cover=rows.cover if held else None)
+                                  tooth_tags, name=CIRCULAR_SPLINE_STAGE, rows=settings.contact_constraint, **points)
     compliant = model in (WaveGeneratorModel.BEARING, WaveGeneratorModel.WINKLER)
     squeeze = ContactOptions(tol_gap_mm=options.tol_gap_mm,
                              curvature=CurvaturePolicy.ALWAYS, probe_spacing=0.0, refresh_angle_rad=1e-3,

@@ -107,27 +107,28 @@ class RoundingRows:
 
     points_mm: np.ndarray           # (k, 3)
     point_area_mm2: float           # the share of the rounding surface each point stands for
-    cover: RoundingCover | None     # None when there are no points
+    cover: RoundingCover
 
 
 def rounding_rows(pair: MeshingPair, mesh: fe.TetMesh, tags: tuple[str, ...], wg_angle_rad: float
-                  ) -> RoundingRows:
+                  ) -> RoundingRows | None:
     """Contact-row points on the circular-spline tip roundings over the extent of the faces
     `tags` of `mesh`, the share of the rounding surface each stands for, and the roundings
-    they hold (none for sharp tips)."""
+    they hold; None for sharp tips or no rounding in the extent."""
     faces = np.vstack([mesh.faces(t) for t in tags])
     x = mesh.points[np.unique(faces)]
     theta = np.arctan2(x[:, 1], x[:, 0])
     rounding = pair.circular.tip_rounding
     if rounding is None:
-        return RoundingRows(np.zeros((0, 3)), 1.0, None)
+        return None
     per_rounding = int(np.ceil(rounding.length_mm / ROW_SPACING_MM)) + 1
     xy = rounding_points(pair, wg_angle_rad, (float(theta.min()), float(theta.max())), per_rounding)
+    if len(xy) == 0:
+        return None
     corners = mesh.points[faces[:, :3]]
     edge = float(np.median(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
     z0, z1 = float(x[:, 2].min()), float(x[:, 2].max())
     heights = np.linspace(z0, z1, max(2, int(np.ceil((z1 - z0) / (0.5 * edge))) + 1))
     points = np.vstack([np.column_stack([xy, np.full(len(xy), h)]) for h in heights])
     step_z = (z1 - z0) / (heights.size - 1)
-    return RoundingRows(points, rounding.length_mm / (per_rounding - 1) * step_z,
-                        RoundingCover(xy) if len(xy) else None)
+    return RoundingRows(points, rounding.length_mm / (per_rounding - 1) * step_z, RoundingCover(xy))

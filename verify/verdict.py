@@ -148,7 +148,8 @@ def verify_with_levels(case: Case, levels: int, cache_dir: Path | None = None, w
     and its levels share one contact formulation; its report says so in a warning
     (`rounding_rows_dropped`). (A finer level that fails ends the refinement as above.)
     Measured: in four cold seed runs the stage with the rounding rows did not converge on four
-    level meshes of fifteen, among them both level-1 meshes of one run.
+    level meshes of fifteen, among them both level-1 meshes of one run; since the node rows on
+    the roundings are handed over to the points, on one level-3 mesh of fourteen started cold.
     """
     if isinstance(levels, bool) or not isinstance(levels, int) or not 1 <= levels <= MAX_LEVELS:
         raise InputError("levels", levels, f"an integer in [1, {MAX_LEVELS}]")

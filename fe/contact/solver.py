@@ -272,7 +272,6 @@ class _DualIteration:
         self.backtracks = 0
         self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
         self.points_idle = surfaces.point_rows.size > 0     # obstacle points join later (module docstring)
-        self.points_woken = False
         self.lam[surfaces.point_rows] = 0.0
 
     @property
@@ -315,7 +314,7 @@ class _DualIteration:
         gaps are no growth of the residual)."""
         if not self.points_idle or self.defect > _WAKE_DEFECT_TOLERANCES * self.opt.tol_gap_mm:
             return False
-        self.points_idle, self.points_woken = False, True
+        self.points_idle = False
         if self.coupling is not None:           # from the plain state of a Newton step (exact equilibrium)
             self.u, self.previous_coupling, self.coupling, self.defect = self.u_plain, self.coupling, None, 0.0
         self.before, self.previous_merit, self.best_merit, self.slow = None, np.inf, np.inf, False
@@ -372,7 +371,7 @@ class _DualIteration:
         """Raise FEContactError when diverging or out of iterations; note a slow step."""
         r = self.residuals
         merit = max(r.max_penetration, r.max_active_gap)
-        points_lost = self.points_woken and merit > _POINTS_LOST_MM
+        points_lost = self.surfaces.point_rows.size > 0 and not self.points_idle and merit > _POINTS_LOST_MM
         if (iteration == self.opt.max_iterations or not np.isfinite(merit) or points_lost
                 or merit > max(1e3 * self.best_merit, _DIVERGED_MM)):
             reason = ("diverging after the obstacle points joined" if points_lost else
