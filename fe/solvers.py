@@ -31,6 +31,7 @@ from common.progress import Progress
 
 from .constraints import Constraints, ConstraintSet
 from .errors import FEInputError, FEMemoryError, FESolverError
+from .sparse_forward import SparseCholesky
 
 #: PARDISO fill-in reducing ordering, iparm(2): 2 = METIS nested dissection, 3 = its
 #: OpenMP-parallel version.
@@ -79,14 +80,10 @@ def rigid_body_modes(points: np.ndarray) -> np.ndarray:
 class _Backend:
     name = ""
     memory_estimate_bytes = 0.0
-    #: True when the factor is a Cholesky one, P A P^T = L L^T, and `forward` gives L^-1 P b.
-    has_cholesky_forward = False
+    #: A direct factor (a second one for the sparse half solves costs about as much memory).
+    direct = True
 
     def solve(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
-        raise NotImplementedError
-
-    def forward(self, b: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
-        """The forward substitution y = L^-1 P b of a Cholesky factor (b: (n, k), F order)."""
         raise NotImplementedError
 
     def release(self) -> None:
@@ -94,10 +91,9 @@ class _Backend:
 
 
 class _Pardiso(_Backend):
-    """MKL PARDISO, real SPD (mtype 2) on the upper triangle, phases 11 / 22 / 33 (331: forward only)."""
+    """MKL PARDISO, real SPD (mtype 2) on the upper triangle, phases 11 / 22 / 33."""
 
     name = "pardiso"
-    has_cholesky_forward = True
 
     def __init__(self, A: sp.csr_matrix, progress: Progress, limit: float):
         import pypardiso
@@ -157,10 +153,6 @@ class _Pardiso(_Backend):
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self._call(33, np.asfortranarray(b.reshape(self.n, -1)))
 
-    def forward(self, b: np.ndarray) -> np.ndarray:
-        """Phase 331 (forward substitution only) of the SPD factor: L^-1 P b, about half a solve."""
-        return self._call(331, np.asfortranarray(b.reshape(self.n, -1)))
-
     def release(self) -> None:
         if self._alive:
             self._alive = False
@@ -204,6 +196,7 @@ class _Splu(_Backend):
 
 class _AmgCg(_Backend):
     name = "amg-cg"
+    direct = False
 
     def __init__(self, A: sp.csr_matrix, near_null: np.ndarray, progress: Progress, limit: float,
                  tol: float, maxiter: int):
@@ -283,16 +276,6 @@ def _check_rigid_modes(constraints: ConstraintSet, points: np.ndarray) -> None:
                             "mode(s) free: the stiffness is singular; fix more DOFs")
 
 
-def _sparse_columns(x: np.ndarray) -> sp.csc_matrix:
-    """CSC of a dense (n, k) array without its exact zeros, scanned in column order (twice as
-    fast as ``sp.csc_matrix(x)`` on the Fortran-ordered solver output)."""
-    xt = np.asfortranarray(x).T                      # C-contiguous (k, n)
-    flat = np.flatnonzero(xt)
-    cols, rows = np.divmod(flat, x.shape[0])
-    indptr = np.r_[0, np.cumsum(np.bincount(cols, minlength=x.shape[1]))]
-    return sp.csc_matrix((xt.ravel()[flat], rows, indptr), shape=x.shape)
-
-
 class LinearSystem:
     """Constrained linear-elastic system, factored once, solved for many right-hand sides.
 
@@ -328,7 +311,8 @@ class LinearSystem:
         Memory of the factor (or AMG hierarchy).
     timings : dict of str to float
         Seconds spent in "reduce", "analyse" (PARDISO), "factor" (direct backends), "setup"
-        (AMG) and "solve" (summed over all solves).
+        (AMG), "solve" (summed over all solves), "half_factor" and "half_solves" (the sparse
+        half solves' ordering and factor, and their substitutions).
 
     Raises
     ------
@@ -399,6 +383,9 @@ class LinearSystem:
                 self._progress.say(f"{exc}; falling back to {candidates[k + 1]}")
         self.solver = name
         self.memory_estimate_bytes = float(self.backend.memory_estimate_bytes)
+        self._Kr, self._limit = Kr, limit                 # for the sparse half solves' factor
+        self._half_factor: SparseCholesky | None = None
+        self.half_solves = True
 
     def _choose(self, solver: str, limit: float) -> list[str]:
         """Backends to try in order (auto: a direct one, then AMG-CG if it does not fit)."""
@@ -462,21 +449,16 @@ class LinearSystem:
             q = q.reshape((self.n_free,) if rhs.ndim == 1 else (self.n_free, k), order="A")
         return self.constraints.expand(q, homogeneous=homogeneous, dofs=dofs)
 
-    def _load_blocks(self, loads: sp.spmatrix | np.ndarray, block_bytes: float) -> tuple[sp.csc_matrix, list[slice]]:
-        """Load columns (n_dofs, k) as CSC and the column blocks of at most ``block_bytes`` of
-        dense unknowns in which they are solved."""
-        L = sp.csc_matrix(loads)
-        if L.shape[0] != self.constraints.n_dofs:
-            raise FEInputError("loads", f"shape {L.shape}", f"({self.constraints.n_dofs}, k)")
-        block = int(np.clip(block_bytes // (16 * max(self.n_free, 1)), 8, 128))
-        return L, [slice(start, min(start + block, L.shape[1])) for start in range(0, L.shape[1], block)]
-
     def solve_columns(self, loads: sp.spmatrix | np.ndarray, dofs: np.ndarray,
                       block_bytes: float = 4.0e8) -> np.ndarray:
         """Rows ``dofs`` of the homogeneous solutions T K_r^-1 T^T loads (len(dofs), k), mm,
         for load columns (n_dofs, k) in N, solved in blocks of at most ``block_bytes`` of
         dense right-hand sides (so that k can be in the thousands)."""
-        L, blocks = self._load_blocks(loads, block_bytes)
+        L = sp.csc_matrix(loads)
+        if L.shape[0] != self.constraints.n_dofs:
+            raise FEInputError("loads", f"shape {L.shape}", f"({self.constraints.n_dofs}, k)")
+        block = int(np.clip(block_bytes // (16 * max(self.n_free, 1)), 8, 128))
+        blocks = [slice(start, min(start + block, L.shape[1])) for start in range(0, L.shape[1], block)]
         dofs = np.asarray(dofs, dtype=np.int64)
         out = np.zeros((dofs.size, L.shape[1]))
         for cols in blocks:
@@ -485,29 +467,33 @@ class LinearSystem:
 
     @property
     def has_cholesky_forward(self) -> bool:
-        """Whether :meth:`forward_columns` is available (a Cholesky factor: PARDISO)."""
-        return self.backend.has_cholesky_forward
+        """Whether :meth:`forward_columns` is available: a direct backend, with room for a second
+        factor of about its size (`fe.sparse_forward`), unless switched off by setting
+        ``half_solves = False`` (the full-solve path, for comparisons)."""
+        return self.half_solves and self.backend.direct and 2.0 * self.memory_estimate_bytes <= self._limit
 
-    def forward_columns(self, loads: sp.spmatrix | np.ndarray, block_bytes: float = 4.0e8) -> sp.csc_matrix:
-        """Half solves Y = L^-1 P T^T loads (n_free, k) of the Cholesky factor P K_r P^T = L L^T,
+    def forward_columns(self, loads: sp.spmatrix | np.ndarray) -> sp.csc_matrix:
+        """Half solves Y = L^-1 P T^T loads (n_free, k) of a Cholesky factor P K_r P^T = L L^T,
         for load columns (n_dofs, k), N per unit multiplier.
 
         The compliance of two load patterns is the dot product of their half solves,
-        a_i^T T K_r^-1 T^T a_j = Y_i . Y_j (mm/N), at about half the cost of a solve. Y is kept
-        sparse: the forward substitution of a load on a few nodes leaves exact zeros outside
-        their ancestors in the elimination tree (about 1.4 % of the unknowns for a node on the
-        surface of a P2 ring of 460k unknowns). Only for a backend with `has_cholesky_forward`.
+        a_i^T T K_r^-1 T^T a_j = Y_i . Y_j (mm/N). Y is sparse: a load on a few nodes is nonzero
+        only on their ancestors in the elimination tree, about 0.4 % of the unknowns for a
+        surface node of the seed's ring slice, and the sparse substitution
+        (`fe.sparse_forward.SparseCholesky`, factored at the first call from K_r with a
+        METIS ordering) touches only those. Only where `has_cholesky_forward`.
         """
         if not self.has_cholesky_forward:
-            raise FEInputError("solver", self.solver, "a Cholesky backend (pardiso) for forward_columns")
-        L, blocks = self._load_blocks(loads, block_bytes)
-        halves = [sp.csc_matrix((self.n_free, 0))]
-        for cols in blocks:
-            rhs = self.constraints.reduce_vector(L[:, cols]).toarray(order="F")
-            with self._progress.step(f"{self.solver}: forward substitution of {rhs.shape[1]} right-hand side(s)",
-                                     "solve", logging.DEBUG):
-                halves.append(_sparse_columns(self.backend.forward(rhs)))
-        return sp.hstack(halves, format="csc")
+            raise FEInputError("solver", self.solver, "a direct backend with memory for a second factor "
+                                                      "(forward_columns)")
+        L = sp.csc_matrix(loads)
+        if L.shape[0] != self.constraints.n_dofs:
+            raise FEInputError("loads", f"shape {L.shape}", f"({self.constraints.n_dofs}, k)")
+        if self._half_factor is None:
+            self._half_factor = SparseCholesky(self._Kr, self._progress)
+        with self._progress.step(f"sparse half solves of {L.shape[1]} load column(s)", "half_solves",
+                                 logging.DEBUG):
+            return self._half_factor.forward(self.constraints.reduce_vector(L))
 
     def compliance(self, loads: sp.spmatrix | np.ndarray, observe: sp.spmatrix | np.ndarray | None = None
                    ) -> np.ndarray:
@@ -529,5 +515,6 @@ class LinearSystem:
         return np.asarray(observed[support].T @ self.solve_columns(L, support))
 
     def release(self) -> None:
-        """Free the factorization memory."""
+        """Free the factorization memory (and the half solves' factor)."""
         self.backend.release()
+        self._half_factor = None

@@ -1,9 +1,9 @@
 """Compliance columns of the dual contact method: which rows get one, and the matrix.
 
-C = B_c^T K^-1 B_c on the candidate rows c (mm/N), one forward substitution of the
-factored system per column (C = Y^T Y with the half solves Y = L^-1 P B_c,
-`fe.LinearSystem.forward_columns`), or one full solve per column where the factor is not a
-Cholesky one (`fe.LinearSystem.solve_columns`), in blocks. Candidates are the
+C = B_c^T K^-1 B_c on the candidate rows c (mm/N), one sparse forward substitution per
+column (C = Y^T Y with the half solves Y = L^-1 P B_c, `fe.LinearSystem.forward_columns`),
+or one full solve per column where the system has no such factor (an iterative backend,
+`fe.LinearSystem.solve_columns`), in blocks. Candidates are the
 rows whose support comes within `candidate_gap_mm` of the obstacle; at the unconstrained
 start only a spread-out subset of them (`probe`), the rest joining if still near after the
 first contact solve. A column is recomputed when its row's mean normal turned by more than
@@ -73,8 +73,8 @@ class Compliance:
     With a Cholesky factor P K_r P^T = L L^T (`fe.LinearSystem.has_cholesky_forward`) the
     columns are C_ij = Y_i . Y_j, Y = L^-1 P T^T B_c the sparse half solves
     (`fe.LinearSystem.forward_columns`), kept for every candidate: a new or refreshed column
-    costs a forward substitution instead of a full solve. Otherwise C_ij = B_i . K^-1 B_j
-    from full solves observed on the rows' support.
+    costs a forward substitution over its elimination-tree ancestors instead of a full solve.
+    Otherwise C_ij = B_i . K^-1 B_j from full solves observed on the rows' support.
     """
 
     def __init__(self, surfaces: ContactSurfaces, system: LinearSystem) -> None:

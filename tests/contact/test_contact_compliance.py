@@ -31,10 +31,9 @@ def test_with_columns_widens_and_replaces():
     assert with_columns(sp.csc_matrix((7, 0)), new, rng.permutation(3), 3).shape == (7, 3)
 
 
-@pytest.mark.skipif("pardiso" not in fe.available_solvers(), reason="PARDISO (pypardiso) not installed")
 def test_forward_columns_give_the_compliance_of_full_solves():
-    """The candidate rows of a Hertz slice: C = Y^T Y from PARDISO's forward substitutions equals
-    B^T K^-1 B from SuperLU's full solves to round-off, also after a refresh with turned normals."""
+    """The candidate rows of a Hertz slice: C = Y^T Y from the sparse forward substitutions
+    equals B^T K^-1 B from full solves to round-off, also after a refresh with turned normals."""
     mesh = hertz_mesh(0.5, fine_length=1.0, growth=1.6)
     K = fe.assemble_stiffness(mesh, MATERIAL)
     cons = fe.Constraints(mesh).symmetry("ymin").symmetry("zmin").symmetry("zmax").fix("ymax", [1], -0.02)
@@ -43,9 +42,11 @@ def test_forward_columns_give_the_compliance_of_full_solves():
     rows = np.argsort(surfaces.row_node)[:12]
     tilted = normal + 0.1 * np.array([1.0, 0.0, 0.0])
     matrices = []
-    for solver in ("pardiso", "splu"):
-        compliance = Compliance(surfaces, fe.LinearSystem(K, cons, solver=solver))
-        assert (compliance.halves is not None) == (solver == "pardiso")
+    for half_solves in (True, False):
+        system = fe.LinearSystem(K, cons, solver="splu")
+        system.half_solves = half_solves
+        compliance = Compliance(surfaces, system)
+        assert (compliance.halves is not None) == half_solves
         compliance.update(rows[:8], np.zeros(0, dtype=np.int64), normal)
         compliance.update(rows[8:], rows[2:5], tilted)            # 4 new rows, 3 refreshed
         matrices.append(compliance.matrix)

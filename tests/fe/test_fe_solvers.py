@@ -6,6 +6,7 @@ import pytest
 import scipy.sparse as sp
 
 import fe
+from fe.errors import FEInputError
 
 
 @pytest.fixture(scope="module")
@@ -96,8 +97,9 @@ def test_compliance_matches_columns(problem):
 
 @pytest.mark.skipif("pardiso" not in fe.available_solvers(), reason="PARDISO (pypardiso) not installed")
 def test_forward_half_solves_give_the_compliance(problem):
-    """Y^T Y of the forward substitutions (PARDISO phase 331) is the compliance of full solves,
-    and Y is sparse: a load on one node only reaches that node's elimination-tree ancestors."""
+    """Y^T Y of the sparse forward substitutions is the compliance of PARDISO's full solves, and
+    Y is sparse: a load on one node only reaches that node's elimination-tree ancestors. The
+    half solves are there for every direct backend, not for AMG-CG, and can be switched off."""
     mesh, K, cons, _ = problem
     system = fe.LinearSystem(K, cons, solver="pardiso")
     nodes = mesh.tag_nodes("xmax")[:4]
@@ -105,8 +107,13 @@ def test_forward_half_solves_give_the_compliance(problem):
     L = sp.csc_matrix((np.linspace(1.0, 2.0, dofs.size), (dofs, np.arange(dofs.size))),
                       shape=(mesh.n_dofs, dofs.size))
     full = L.T @ system.solve(L.toarray(), homogeneous=True)
-    half = system.forward_columns(L, block_bytes=1.0)          # blocks of 8 columns
+    half = system.forward_columns(L)
     assert system.has_cholesky_forward and half.shape == (system.n_free, dofs.size)
     assert np.allclose((half.T @ half).toarray(), full, rtol=1e-12, atol=1e-12 * np.abs(full).max())
     assert half.nnz < 0.9 * half.shape[0] * half.shape[1]
-    assert not fe.LinearSystem(K, cons, solver="splu").has_cholesky_forward
+    assert fe.LinearSystem(K, cons, solver="splu").has_cholesky_forward
+    assert not fe.LinearSystem(K, cons, solver="amg-cg", points=mesh.points).has_cholesky_forward
+    system.half_solves = False
+    assert not system.has_cholesky_forward
+    with pytest.raises(FEInputError, match="forward_columns"):
+        system.forward_columns(L)
