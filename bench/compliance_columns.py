@@ -1,9 +1,10 @@
-"""Compliance columns from forward substitutions against full solves, on the same factored model.
+"""Compliance columns from sparse forward substitutions against full solves, on the same factored model.
 
-The contact solver's columns C = B^T K^-1 B come, with a PARDISO (Cholesky) factor, from the
-half solves Y = L^-1 P B (C = Y^T Y, `fe.LinearSystem.forward_columns`); the baseline is the
-full solve per column observed on the rows' support (`fe.LinearSystem.solve_columns`, what
-every other backend does). This script meshes a case once (cached), factors its verification
+The contact solver's columns C = B^T K^-1 B come from the sparse half solves Y = L^-1 P B of a
+Cholesky factor (C = Y^T Y, `fe.LinearSystem.forward_columns`, `fe.sparse_forward`; the time
+of that factor counts in the forward runs' first stage); the baseline is the full solve per
+column with PARDISO observed on the rows' support (`fe.LinearSystem.solve_columns`, what an
+iterative backend does). This script meshes a case once (cached), factors its verification
 model once, and solves both contact stages (the wave generator alone, then with the circular
 spline) with each method in turn, forward / full / forward / full ..., so that a drift of the
 machine's speed hits both alike. Prints per run the contact time of each stage, its
@@ -40,7 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def solve_both_stages(model, system: fe.LinearSystem, forward: bool) -> tuple[dict[str, float], dict]:
     """Contact time (s), compliance time (s) and columns of each stage, and the final pair forces (N)."""
-    system.backend.has_cholesky_forward = forward and type(system.backend).has_cholesky_forward
+    system.half_solves = forward
+    system.release_half_factor()            # each forward run builds its factor anew
     out: dict[str, float] = {}
     result = None
     for name in (WAVE_GENERATOR_STAGE, CIRCULAR_SPLINE_STAGE):
@@ -68,7 +70,7 @@ def main() -> None:
     print(f"{case.name}: {model.mesh.n_dofs:,} DOF, {system.solver}, factorization {time.perf_counter() - t:.1f} s",
           flush=True)
     if not system.has_cholesky_forward:
-        print("the factor has no forward substitution (not PARDISO): nothing to compare")
+        print("the system has no sparse half solves (an iterative backend): nothing to compare")
         return
     ratios, force_diff = [], 0.0
     for k in range(args.pairs):

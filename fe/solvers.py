@@ -16,6 +16,10 @@ shows that the factor would not fit), else CHOLMOD, else SuperLU below 150k unkn
 AMG-CG. A solve that would not fit in memory raises :class:`~fe.errors.FEMemoryError` with
 the estimate and advice. Before factoring, the constraints are checked for rigid-body modes
 left free (a singular K_r), which raises :class:`~fe.errors.FESolverError`.
+
+Compliance columns of many load patterns on a few unknowns each (contact rows) come from
+sparse half solves of a second Cholesky factor of K_r (`fe.sparse_forward`), made at the first
+:meth:`LinearSystem.forward_columns` for any direct backend with memory for it.
 """
 from __future__ import annotations
 
@@ -514,7 +518,11 @@ class LinearSystem:
         support = np.unique(observed.indices)
         return np.asarray(observed[support].T @ self.solve_columns(L, support))
 
+    def release_half_factor(self) -> None:
+        """Free the sparse half solves' factor (made again at the next :meth:`forward_columns`)."""
+        self._half_factor = None
+
     def release(self) -> None:
         """Free the factorization memory (and the half solves' factor)."""
         self.backend.release()
-        self._half_factor = None
+        self.release_half_factor()

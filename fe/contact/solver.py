@@ -83,7 +83,12 @@ after 29 iterations, measured). Until then, and for the points then farther than
 they join, the node rows within that reach whose foot lies where they stand for the obstacle
 (`ContactPair.obstacle_point_cover`) are left to them: with both kinds of rows on the rounding
 the seed's point phase failed on 4 of 15 level meshes, three times on the same mesh; with the
-hand-over that mesh converged in 13 iterations to the same forces.
+hand-over that mesh converged in 13 iterations to the same forces. The step after the hand-over
+releases the forces of the loaded rows handed over, and it recomputes their compliance columns
+with their present normals first: the squeezed ring is so soft in bending (5 mm/N on the seed's
+slice) that releasing 1-3.6 N along columns 4e-4 off their forces' directions put the bore 7 um
+into the cam in the first step, and the point phase then ran off (seed level 2, measured; with
+the refresh that mesh converged in 10 more iterations).
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the
 normals moved by <= tol_normal since the last solve. Otherwise FEContactError with the
@@ -272,6 +277,7 @@ class _DualIteration:
         self.backtracks = 0
         self.step_scale = 1.0       # the trust region: the share of the LCP step taken (module docstring)
         self.points_idle = surfaces.point_rows.size > 0     # obstacle points join later (module docstring)
+        self.released = np.zeros(0, dtype=np.int64)         # loaded rows handed over: columns to refresh
         self.lam[surfaces.point_rows] = 0.0
 
     @property
@@ -320,6 +326,9 @@ class _DualIteration:
         self.before, self.previous_merit, self.best_merit, self.slow = None, np.inf, np.inf, False
         with self._timed("geometry"):
             woken, handed = self.surfaces.wake_points(self.u, _POINT_REACH_MM)
+        # the next step releases the forces of the rows handed over: their columns must be those
+        # of the forces' present directions (a soft ring amplifies a stale column's 4e-4)
+        self.released = np.flatnonzero(self.surfaces.row_handed & (self.lam > 0.0))
         self.progress.say(f"{woken} of {self.surfaces.point_rows.size} obstacle points join "
                           f"(those within {_POINT_REACH_MM * 1e3:g} um of the faces); "
                           f"{handed} node rows left to them")
@@ -400,6 +409,8 @@ class _DualIteration:
             self.surfaces, self.compliance, opt.candidate_gap_mm, opt.probe_spacing, opt.refresh_angle_rad,
             opt.slow_refresh_angle_rad,
             self.u, self.slot_gap, self.gaps, self.lam, self.force_normal, first=first, slow=self.slow)
+        stale = np.union1d(stale, np.intersect1d(self.released, self.compliance.rows))
+        self.released = self.released[:0]
         self.compliance.update(new_rows, stale, self.force_normal)
         dt = time.perf_counter() - t
         self.timings["compliance"] += dt

@@ -137,3 +137,33 @@ def test_handed_over_rows_leave_the_load_and_the_penetration():
 def test_bad_obstacle_points_are_refused(kwargs, field):
     with pytest.raises(fe.FEInputError, match=f"ContactPair.{field}"):
         ContactPair(Cylinder(RADIUS), "ymax", **kwargs)
+
+
+def test_released_rows_get_columns_of_their_present_normals():
+    """The loaded node rows handed over when the points join (over a node they carry the load)
+    are the rows whose forces the next step releases: that step recomputes their compliance
+    columns with the present normals, so that the release is modelled along the directions the
+    forces act in (on the seed's soft ring a column 4e-4 off turned a release of 1-3.6 N into
+    7 um of penetration at the bore)."""
+    from fe.contact.compliance import unit_rows
+    from fe.contact.solver import _DualIteration
+
+    mesh, system = _block()
+    surfaces = ContactSurfaces(mesh, _pair(0.0, with_points=True, cover=True), RowKind.NODAL)
+    state = _DualIteration(surfaces, system, np.zeros(mesh.n_dofs), ContactOptions(rows="nodal"), None, None)
+    for iteration in range(20):
+        state.evaluate_gaps(iteration)
+        if state.within_tolerance() and state.wake_points():
+            break
+        state.linearize(first=iteration == 0)
+        state.solve_lcp()
+        state.update_displacement()
+    released = state.released
+    assert not state.points_idle and released.size > 0
+    assert np.all(surfaces.row_handed[released]) and np.all(state.lam[released] > 0.0)
+    state.evaluate_gaps(iteration + 1)
+    state.compliance.column_normal[released] = 0.0              # as if computed with other normals
+    state.linearize(first=False)
+    now = unit_rows(surfaces.row_normals(state.force_normal))[released]
+    assert np.allclose(state.compliance.column_normal[released], now, atol=1e-12)
+    assert state.released.size == 0
