@@ -87,7 +87,7 @@ hand-over that mesh converged in 13 iterations to the same forces. The step afte
 releases the forces of the loaded rows handed over, and it recomputes their compliance columns
 with their present normals first: the squeezed ring is so soft in bending (5 mm/N on the seed's
 slice) that releasing 1-3.6 N along columns 4e-4 off their forces' directions put the bore 7 um
-into the cam in the first step, and the point phase then ran off (seed level 2, measured; with
+into the bearing race in the first step, and the point phase then ran off (seed level 2, measured; with
 the refresh that mesh converged in 10 more iterations).
 
 Convergence: max row penetration and max |g_a| on active rows <= tol_gap_mm, and the

@@ -144,7 +144,7 @@ def test_released_rows_get_columns_of_their_present_normals():
     are the rows whose forces the next step releases: that step recomputes their compliance
     columns with the present normals, so that the release is modelled along the directions the
     forces act in (on the seed's soft ring a column 4e-4 off turned a release of 1-3.6 N into
-    7 um of penetration at the bore)."""
+    7 um of the bore inside the bearing race)."""
     from fe.contact.compliance import unit_rows
     from fe.contact.solver import _DualIteration
 
