@@ -387,7 +387,8 @@ class LinearSystem:
                 self._progress.say(f"{exc}; falling back to {candidates[k + 1]}")
         self.solver = name
         self.memory_estimate_bytes = float(self.backend.memory_estimate_bytes)
-        self._Kr, self._limit = Kr, limit                 # for the sparse half solves' factor
+        self._Kr = Kr if self.backend.direct else None     # for the sparse half solves' factor
+        self._limit = limit
         self._half_factor: SparseCholesky | None = None
         self.half_solves = True
 
