@@ -96,8 +96,8 @@ def nested_dissection(A: sp.csr_matrix) -> np.ndarray:
     """METIS nested-dissection ordering of the graph of A (new-to-old: A[p][:, p] is ordered).
 
     The unknowns with the same row pattern (the three of a node) are ordered as one vertex of
-    the quotient graph, one after the other: a ninth of the edges for METIS (4.1 against
-    0.5 s on the seed's level-1 slice). Patterns are told apart by their length and two sums
+    the quotient graph, one after the other: an eighth of the edges for METIS (the ordering of
+    the seed's level-1 slice 2.9 s, METIS itself 1.5 s, against 4.1 s on the unknowns' graph). Patterns are told apart by their length and two sums
     of their column indices; unknowns merged by a coincidence of both sums only order a little
     worse."""
     import pymetis
@@ -127,6 +127,8 @@ class SparseCholesky:
     ----------
     n : int
         Order of A.
+    perm : ndarray of int
+        The ordering: (P b)_i = b[perm[i]].
     nnz : int
         Nonzeros of L.
     memory_bytes : float
