@@ -85,7 +85,7 @@ they join, the node rows within that reach whose foot lies where they stand for 
 the seed's point phase failed on 4 of 15 level meshes, three times on the same mesh; with the
 hand-over that mesh converged in 13 iterations to the same forces. The step after the hand-over
 releases the forces of the loaded rows handed over, and it recomputes their compliance columns
-with their present normals first: the squeezed ring is so soft in bending (5 mm/N on the seed's
+with their present normals first: the squeezed ring is so soft in bending (4.7 mm/N on the seed's
 slice) that releasing 1-3.6 N along columns 4e-4 off their forces' directions put the bore 7 um
 into the bearing race in the first step, and the point phase then ran off (seed level 2, measured; with
 the refresh that mesh converged in 10 more iterations).
