@@ -29,8 +29,12 @@ from .topology import locate_faces
 P2_MIN_JACOBIAN_RATIO = 0.2
 """Smallest accepted det J / (6 V) of a curved element (1 for a straight one)."""
 RETRY_OPT_FACTOR = 4
+"""pytetwild optimisation passes of the retries, relative to the first attempt."""
 RETRIES = 3
-"""pytetwild optimisation passes of the second attempt, relative to the first."""
+RETRY_ENVELOPE_FACTOR = 0.8
+"""Envelope of retry k relative to the case's: RETRY_ENVELOPE_FACTOR ** k (a tighter envelope leaves
+the snapping less to move; with the same envelope pytetwild returned the same two meshes on every
+retry, the same element below the quality limit each time, in a CI run)."""
 
 
 @dataclass(frozen=True)
@@ -112,32 +116,36 @@ def build_piece(outline: HalfPitchOutline, opts: ResolvedOptions) -> Piece:
 
     pytetwild runs are not reproducible and its optimisation stops after
     ``num_opt_iter`` passes; if the snapped piece fails the quality gate, it
-    is redone up to RETRIES times with RETRY_OPT_FACTOR times as many passes
-    (each retry logged on the ``swg.mesh`` logger) before the MeshQualityError
-    is passed on.  ``tetwild_s`` counts every run.
+    is redone up to RETRIES times with RETRY_OPT_FACTOR times as many passes and
+    an envelope RETRY_ENVELOPE_FACTOR ** k times the case's (each retry logged on
+    the ``swg.mesh`` logger) before the MeshQualityError is passed on.  The
+    element sizes stay those asked for.  ``tetwild_s`` counts every run.
     """
     log = Progress("mesh")
     t0 = time.perf_counter()
     try:
-        return _attempt(outline, opts, opts.num_opt_iter, t0)
+        return _attempt(outline, opts, opts.num_opt_iter, opts.envelope_um, t0)
     except MeshQualityError as err:
         passes = RETRY_OPT_FACTOR * opts.num_opt_iter
         for retry in range(1, RETRIES + 1):
-            log.say(f"{err}; retry {retry}/{RETRIES} with {passes} optimisation passes")
+            envelope_um = opts.envelope_um * RETRY_ENVELOPE_FACTOR ** retry
+            log.say(f"{err}; retry {retry}/{RETRIES} with {passes} optimisation passes, "
+                    f"envelope {envelope_um:.3g} um")
             try:
-                return _attempt(outline, opts, passes, t0)
+                return _attempt(outline, opts, passes, envelope_um, t0)
             except MeshQualityError as again:
                 err = again
         raise err
 
 
-def _attempt(outline: HalfPitchOutline, opts: ResolvedOptions, num_opt_iter: int,
+def _attempt(outline: HalfPitchOutline, opts: ResolvedOptions, num_opt_iter: int, envelope_um: float,
              t_start: float) -> Piece:
-    """One pytetwild run, snapped, lifted and checked; ``t_start``: when the first run began."""
+    """One pytetwild run (envelope in um), snapped, lifted and checked; ``t_start``: when the
+    first run began."""
     from .tetwild import tetrahedralize_piece  # imports pyvista: only needed on a cache miss
 
     points, cells = tetrahedralize_piece(outline, opts.width_mm, opts.size_tooth_mm,
-                                         opts.size_rim_mm, 1e-3 * opts.envelope_um, num_opt_iter)
+                                         opts.size_rim_mm, 1e-3 * envelope_um, num_opt_iter)
     tetwild_s = time.perf_counter() - t_start
     used = np.unique(cells)
     if len(used) != len(points):  # drop vertices no tetrahedron uses

@@ -56,13 +56,16 @@ def test_gate_rejects_flat_and_inverted_elements():
 
 
 def test_piece_is_retried_with_more_optimisation(monkeypatch, caplog):
+    """A piece below the quality gate is made again with more optimisation passes and a tighter
+    envelope each time (pytetwild gave the same mesh again with the same envelope)."""
     import mesh.piece as piece_module
     from mesh import MeshOptions
 
-    calls = []
+    calls, envelopes = [], []
 
-    def fake_attempt(outline, opts, num_opt_iter, t_start):
+    def fake_attempt(outline, opts, num_opt_iter, envelope_um, t_start):
         calls.append(num_opt_iter)
+        envelopes.append(envelope_um)
         if len(calls) == 1:
             raise MeshQualityError("half-pitch piece: 1 element with scaled Jacobian below 0.1")
         return "piece"
@@ -73,16 +76,17 @@ def test_piece_is_retried_with_more_optimisation(monkeypatch, caplog):
     with caplog.at_level(logging.INFO, logger="swg.mesh"):
         assert piece_module.build_piece(None, opts) == "piece"
     assert calls == [20, 20 * piece_module.RETRY_OPT_FACTOR]
+    assert envelopes == pytest.approx([opts.envelope_um, opts.envelope_um * piece_module.RETRY_ENVELOPE_FACTOR])
     assert {r.name for r in caplog.records} == {"swg.mesh"}
     assert any("retry 1/" in r.getMessage() for r in caplog.records)
 
     calls.clear()
 
-    def always_bad(outline, opts, num_opt_iter, t_start):
-        calls.append(num_opt_iter)
+    def always_bad(outline, opts, num_opt_iter, envelope_um, t_start):
+        calls.append(envelope_um)
         raise MeshQualityError("bad")
 
     monkeypatch.setattr(piece_module, "_attempt", always_bad)
     with pytest.raises(MeshQualityError):
         piece_module.build_piece(None, opts)
-    assert len(calls) == 1 + piece_module.RETRIES
+    assert len(calls) == 1 + piece_module.RETRIES and len(set(calls)) == len(calls)      # each a new envelope
