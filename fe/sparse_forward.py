@@ -159,6 +159,8 @@ class SparseCholesky:
             p = matrix(np.arange(self.n, dtype=float))
             cholmod.solve(factor, p, sys=7)                       # P b for b = 0, 1, ..., n - 1
             self.perm = np.asarray(p, dtype=float).ravel().astype(np.int64)
+            self._position = np.empty(self.n, dtype=np.int64)      # row i of A is row _position[i] of P A
+            self._position[self.perm] = np.arange(self.n)
             L = cholmod.getfactor(factor)
             del factor
             colptr, rowind, values = L.CCS
@@ -173,13 +175,8 @@ class SparseCholesky:
 
     def forward(self, b: sp.spmatrix) -> sp.csc_matrix:
         """Y = L^-1 P b (n, k) for sparse columns b (n, k), sparse."""
-        b = sp.csc_matrix(b, dtype=float)
-        inverse = np.empty(self.n, dtype=np.int64)
-        inverse[self.perm] = np.arange(self.n)
-        coo = b.tocoo()
-        pb = sp.csc_matrix((coo.data, (inverse[coo.row], coo.col)), shape=b.shape)
-        pb.sum_duplicates()
-        pb.sort_indices()
+        coo = sp.coo_matrix(b, dtype=float)
+        pb = sp.csc_matrix((coo.data, (self._position[coo.row], coo.col)), shape=coo.shape)
         b_ptr, b_row = pb.indptr.astype(np.int64), pb.indices.astype(np.int64)
         threads = numba.get_num_threads()
         sizes = _reach_sizes(self.parent, b_ptr, b_row, threads)
