@@ -28,6 +28,7 @@ from .elements import tri_shape
 from .errors import FEInputError
 from .mesh import TetMesh
 from .mortar import mortar_coefficients, plane_groups
+from .projection import project_on_faces
 from .surface import face_quadrature
 
 
@@ -423,78 +424,3 @@ def _rotation(rotation) -> np.ndarray:
     if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-9):
         raise FEInputError("rotation", rotation, "an orthogonal (3, 3) matrix or an angle about z (rad)")
     return R
-
-
-def project_on_faces(points: np.ndarray, faces: np.ndarray, x: np.ndarray, n_candidates: int = 8,
-                     n_iter: int = 8, hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Closest points of x (p, 3) on 3-/6-node faces.
-
-    Gauss-Newton on |x(xi) - x|^2 over the candidate faces nearest by centroid, with xi
-    clipped to the reference triangle: J = dx/dxi (3 x 2), step = -(J^T J)^-1 J^T r, the 2 x 2
-    systems solved in closed form (stacked matrix products; the einsum and batched LAPACK
-    solves of the same steps took twice the time). With ``hint`` (p,) (a face index per point,
-    e.g. its last foot's, -1 for none), a point whose Gauss-Newton foot on its hinted face lies
-    strictly inside that face keeps it (a stationary point of the distance inside a face, the
-    closest point for points nearer than the surface's radii of curvature), and only the others
-    search the candidates. Returns xi (p, 2), face index (p,), distance (p,) mm.
-    """
-    order = 1 if faces.shape[1] == 3 else 2
-    n_iter = n_iter if order == 2 else 2
-    xf = points[faces]  # (k, nf, 3)
-    xi = np.zeros((x.shape[0], 2))
-    face = np.full(x.shape[0], -1, dtype=np.int64)
-    dist = np.zeros(x.shape[0])
-    search = np.ones(x.shape[0], dtype=bool)
-    hinted = np.zeros(0, dtype=np.int64) if hint is None else np.flatnonzero(np.asarray(hint) >= 0)
-    if hinted.size:
-        xi_h, dist_h = _gauss_newton(xf, np.asarray(hint)[hinted, None], x[hinted], order, n_iter)
-        inside = np.min(np.column_stack([xi_h[:, 0], 1.0 - xi_h[:, 0].sum(axis=-1)]), axis=1) > _INSIDE
-        keep = hinted[inside]
-        xi[keep], face[keep], dist[keep] = xi_h[inside, 0], np.asarray(hint)[keep], dist_h[inside, 0]
-        search[keep] = False
-    todo = np.flatnonzero(search)
-    if todo.size:
-        cand = min(n_candidates, faces.shape[0])
-        _, idx = cKDTree(xf.mean(axis=1)).query(x[todo], k=cand)
-        idx = idx.reshape(todo.size, cand)
-        xi_c, dist_c = _gauss_newton(xf, idx, x[todo], order, n_iter)
-        best = np.argmin(dist_c, axis=1)
-        rows = np.arange(todo.size)
-        xi[todo], face[todo], dist[todo] = xi_c[rows, best], idx[rows, best], dist_c[rows, best]
-    return xi, face, dist
-
-
-_INSIDE = 1e-9
-"""Smallest barycentric coordinate of a foot counted as strictly inside its face."""
-
-
-def _gauss_newton(xf: np.ndarray, idx: np.ndarray, x: np.ndarray, order: int, n_iter: int
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Feet xi (p, c, 2) and distances (p, c) of x (p, 3) on the candidate faces idx (p, c) of
-    the face coordinates xf (k, nf, 3) (`project_on_faces`)."""
-    xc_t = np.swapaxes(xf[idx], -1, -2)  # (p, c, 3, nf)
-    target = x[:, None, :]
-    xi = np.full(idx.shape + (2,), 1.0 / 3.0)
-    for _ in range(n_iter):
-        nv, dv = tri_shape(xi.reshape(-1, 2), order)
-        r = (xc_t @ nv.reshape(idx.shape + (-1, 1)))[..., 0] - target         # (p, c, 3)
-        J = xc_t @ dv.reshape(idx.shape + dv.shape[1:])                        # (p, c, 3, 2)
-        a, b, d = (J[..., 0] * J[..., 0]).sum(-1), (J[..., 0] * J[..., 1]).sum(-1), (J[..., 1] * J[..., 1]).sum(-1)
-        g0, g1 = (J[..., 0] * r).sum(-1), (J[..., 1] * r).sum(-1)
-        det = a * d - b * b
-        safe = np.where(det > 0.0, det, 1.0)
-        step = np.stack([(b * g1 - d * g0) / safe, (b * g0 - a * g1) / safe], axis=-1)
-        xi = _clip_triangle(xi + np.where((det > 0.0)[..., None], step, 0.0))
-    nv, _ = tri_shape(xi.reshape(-1, 2), order)
-    r = (xc_t @ nv.reshape(idx.shape + (-1, 1)))[..., 0] - target
-    return xi, np.linalg.norm(r, axis=-1)
-
-
-def _clip_triangle(xi: np.ndarray) -> np.ndarray:
-    """Project reference coordinates onto the triangle xi1, xi2 >= 0, xi1 + xi2 <= 1."""
-    xi = np.maximum(xi, 0.0)
-    s = xi.sum(axis=-1, keepdims=True)
-    over = s > 1.0
-    shift = (s - 1.0) / 2.0
-    xi = np.where(over, xi - shift, xi)
-    return np.clip(xi, 0.0, 1.0)

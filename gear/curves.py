@@ -55,19 +55,21 @@ class ProfileCurve:
         samples = self._point(grid)
         d2 = ((p[:, None, :] - samples[None, :, :]) ** 2).sum(axis=2)
         t = grid[np.argmin(d2, axis=1)]
+        active = np.arange(len(p))          # the points still moving
         for _ in range(_NEWTON_STEPS):
-            c = self._point(t)
-            dc = self._tangent(t)
-            ddc = (self._tangent(t + _FD_STEP) - self._tangent(t - _FD_STEP)) / (2 * _FD_STEP)
-            r = c - p
+            ta = t[active]
+            c = self._point(ta)
+            dc = self._tangent(ta)
+            ddc = (self._tangent(ta + _FD_STEP) - self._tangent(ta - _FD_STEP)) / (2 * _FD_STEP)
+            r = c - p[active]
             f = (r * dc).sum(axis=1)
             df = (dc * dc).sum(axis=1) + (r * ddc).sum(axis=1)
             step = -f / np.where(np.abs(df) > 0, df, 1.0)
-            t_new = np.clip(t + step, 0.0, 1.0)
-            if np.max(np.abs(t_new - t)) < 1e-15:
-                t = t_new
+            t_new = np.clip(ta + step, 0.0, 1.0)
+            t[active] = t_new
+            active = active[np.abs(t_new - ta) >= 1e-15]
+            if not active.size:
                 break
-            t = t_new
         return self._point(t), t
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constraints import project_on_faces
+from ..projection import project_on_faces
 from ..elements import TRI_NODES, tri_shape
 from ..errors import FEInputError
 from ..mesh import TetMesh
@@ -49,7 +49,7 @@ class MasterSurface:
 
     def project(self, points: np.ndarray, u: np.ndarray, hint: np.ndarray | None = None) -> MasterProjection:
         """Closest points on the deformed master faces of the points (k, 3) mm; ``hint`` (k,)
-        faces to try first, e.g. the last projection's (`fe.constraints.project_on_faces`)."""
+        faces to try first, e.g. the last projection's (`fe.projection.project_on_faces`)."""
         x = self.mesh.points + np.asarray(u).reshape(-1, 3)
         xi, face, _ = project_on_faces(x, self.faces, points, hint=hint)
         shape, _ = tri_shape(xi, self.order)                          # (k, nf)

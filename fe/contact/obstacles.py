@@ -39,8 +39,8 @@ __all__ = [
 
 _BODY_SIDES = ("outside", "inside")
 
-# (xy (k, 2), polyline foot points (k, 2)) -> (exact foot points (k, 2), unit normals (k, 2)
-# pointing out of the region enclosed by the curve).
+# (xy (k, 2), a point of the polyline near each one's foot (k, 2), its nearest sample) ->
+# (exact foot points (k, 2), unit normals (k, 2) pointing out of the region enclosed by the curve).
 RefineCallback = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
@@ -201,8 +201,9 @@ class PrismaticCurve(Obstacle):
     sampled smooth curve gets continuous normals; when the foot point is a sharp corner,
     the exact gradient (x - foot) / d.
 
-    `refine(xy, foot) -> (foot_exact, normal_exact)` (optional) replaces the polyline foot
-    points by exact ones of the curve the polyline samples; normal_exact (k, 2) is the unit
+    `refine(xy, hint) -> (foot_exact, normal_exact)` (optional) replaces the polyline foot
+    points by exact ones of the curve the polyline samples (hint: the sample nearest to each
+    point, within h/2 of its polyline foot, e.g. a Newton start); normal_exact (k, 2) is the unit
     normal pointing out of the enclosed region. Then d = +-(xy - foot_exact) . normal_exact;
     with `refine_within_mm`, only for the points that close to the polyline (the others keep the
     polyline's foot and normal: their distance is off by at most the polyline's sagitta, which
@@ -269,6 +270,7 @@ class PrismaticCurve(Obstacle):
         samples = v[seg_of_sample] + frac[:, None] * self._edge[seg_of_sample]
         self._sample_spacing = float(np.max(length / per_segment))
         self._sample_segment = seg_of_sample
+        self._samples = samples
         self._tree = cKDTree(samples)
 
     @classmethod
@@ -301,35 +303,34 @@ class PrismaticCurve(Obstacle):
     def _closest(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nearest polyline point: (segment index (k,), parameter t (k,), distance (k,)).
 
-        The k nearest samples give a candidate; points where it is not certain (see the
-        class docstring) are resolved with a ball query of radius distance + h/2, which
-        holds every segment that can be closer.
+        The nearest samples give a candidate; it is certain when the farthest of them is at
+        least distance + h/2 away (every point of a segment lies within h/2 of a sample, so a
+        closer segment has a sample among them, see the class docstring). The points where it
+        is not (far from the curve, where many samples are about as near) are queried again
+        with eight times as many samples, until certain or every sample is in.
         """
-        k = min(self._neighbours, len(self._sample_segment))
-        sample_dist, sample_idx = self._tree.query(xy, k=k)
-        sample_dist = sample_dist.reshape(len(xy), k)
-        cand = self._sample_segment[sample_idx.reshape(len(xy), k)]
-        t, d2 = self._project(xy, cand)
-        rows = np.arange(len(xy))
-        best = np.argmin(d2, axis=1)
-        seg, par, dist = cand[rows, best], t[rows, best], np.sqrt(d2[rows, best])
+        n_samples = len(self._sample_segment)
         half = 0.5 * self._sample_spacing
-        unsure = np.flatnonzero((k < len(self._sample_segment))
-                                & (dist > sample_dist[:, -1] - half))
-        if unsure.size:
-            balls = self._tree.query_ball_point(xy[unsure], dist[unsure] + half * (1.0 + 1e-9))
-            sizes = np.array([len(b) for b in balls])
-            owner = np.repeat(np.arange(unsure.size), sizes)
-            segs = self._sample_segment[np.concatenate(balls).astype(np.int64)]
-            t_b, d2_b = self._project(xy[unsure][owner], segs[:, None])
-            order = np.lexsort((d2_b[:, 0], owner))
-            first = order[np.r_[0, np.flatnonzero(np.diff(owner[order])) + 1]]
-            seg[unsure], par[unsure], dist[unsure] = segs[first], t_b[first, 0], np.sqrt(d2_b[first, 0])
+        seg = np.zeros(len(xy), dtype=np.int64)
+        par, dist = np.zeros(len(xy)), np.zeros(len(xy))
+        todo, k = np.arange(len(xy)), self._neighbours
+        while todo.size:
+            k = min(k, n_samples)
+            sample_dist, sample_idx = self._tree.query(xy[todo], k=k, workers=-1)
+            sample_dist, sample_idx = sample_dist.reshape(todo.size, k), sample_idx.reshape(todo.size, k)
+            cand = self._sample_segment[sample_idx]
+            t, d2 = self._project(xy[todo], cand)
+            rows = np.arange(todo.size)
+            best = np.argmin(d2, axis=1)
+            seg[todo], par[todo], dist[todo] = cand[rows, best], t[rows, best], np.sqrt(d2[rows, best])
+            if k == n_samples:
+                break
+            todo = todo[dist[todo] > sample_dist[:, -1] - half]
+            k *= 8
         return seg, par, dist
 
-    def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        p = _as_points(points)
-        xy = p[:, :2]
+    def _polyline(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Signed distances out of the region (k,) and unit gradients (k, 2) of the polyline."""
         seg, t, dist = self._closest(xy)
         foot = self._start[seg] + t[:, None] * self._edge[seg]
         at_vertex = (seg + (t >= 1.0)) % len(self.vertices)
@@ -337,15 +338,39 @@ class PrismaticCurve(Obstacle):
         pseudo = np.where(interior[:, None], self._seg_normal[seg], self._vertex_normal[at_vertex])
         rel = xy - foot
         outside = np.einsum("ij,ij->i", rel, pseudo) >= 0.0
-        s_out = np.where(outside, dist, -dist)        # signed distance out of the region
+        s_out = np.where(outside, dist, -dist)
         smooth = ((1.0 - t)[:, None] * self._end_normals[0][seg]
                   + t[:, None] * self._end_normals[1][seg])
         grad = smooth / np.linalg.norm(smooth, axis=1)[:, None]
         sharp = ~interior & ~self._smooth_vertex[at_vertex] & (dist > 1e-13 * self._spacing)
         grad[sharp] = rel[sharp] / s_out[sharp, None]
-        near = np.flatnonzero(dist <= self.refine_within_mm) if self.refine is not None else []
-        if len(near):
-            foot_exact, grad_exact = self.refine(xy[near], foot[near])
+        return s_out, grad
+
+    def _refined(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The points to refine (indices, those within `refine_within_mm` of the polyline) and
+        their nearest samples (m, 2). The nearest sample, at d1, bounds the polyline distance
+        d by d1 - h/2 <= d <= d1: only the points between the bounds need the polyline's
+        closest point to be told apart, the others skip it."""
+        if self.refine is None:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
+        d1, nearest = self._tree.query(xy, k=1, workers=-1)
+        near = d1 <= self.refine_within_mm
+        between = np.flatnonzero(~near & (d1 - 0.5 * self._sample_spacing <= self.refine_within_mm))
+        if between.size:
+            near[between] = self._closest(xy[between])[2] <= self.refine_within_mm
+        picked = np.flatnonzero(near)
+        return picked, self._samples[nearest[picked]]
+
+    def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = _as_points(points)
+        xy = p[:, :2]
+        near, hint = self._refined(xy)
+        s_out, grad = np.empty(len(xy)), np.empty((len(xy), 2))   # signed distance out of the region
+        far = np.setdiff1d(np.arange(len(xy)), near, assume_unique=True)
+        if far.size:
+            s_out[far], grad[far] = self._polyline(xy[far])
+        if near.size:
+            foot_exact, grad_exact = self.refine(xy[near], hint)
             foot_exact = np.asarray(foot_exact, dtype=float).reshape(-1, 2)
             grad_exact = np.asarray(grad_exact, dtype=float).reshape(-1, 2)
             grad[near] = grad_exact / np.linalg.norm(grad_exact, axis=1)[:, None]

@@ -10,7 +10,7 @@ solution is a close guess of the new one. With both meshes in the same reference
 
 * displacement u_s: on the faces of every pair's tags (slave and master), the previous
   displacement interpolated with the face shape functions at the closest point of the
-  previous mesh's faces of the same tag (`fe.constraints.project_on_faces`: exact for the
+  previous mesh's faces of the same tag (`fe.projection.project_on_faces`: exact for the
   previous P2 field on its surface); elsewhere the displacement of the nearest previous node;
 * multipliers: the force lambda_b of each previous row b, times `force_scale` (the ratio of
   the new model's extent to the previous one's, e.g. of two plane-strain slice widths; 1 for
@@ -39,7 +39,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..constraints import project_on_faces
+from ..projection import project_on_faces
 from ..elements import tri_shape
 from ..errors import FEInputError
 from ..mesh import TetMesh

@@ -225,7 +225,7 @@ def _points_near_a_cylinder_face(k: int, seed: int) -> tuple[fe.TetMesh, np.ndar
 def test_projection_on_curved_faces_finds_the_closest_point():
     """Points within 10 um of a P2 cylinder face (R 24 mm): the distance is |r - R| to the
     P2 geometry error, the foot point is on the cylinder, and xi is inside the triangle."""
-    from fe.constraints import project_on_faces
+    from fe.projection import project_on_faces
     from fe.elements import tri_shape
 
     mesh, faces, x, r = _points_near_a_cylinder_face(500, seed=0)
@@ -238,11 +238,30 @@ def test_projection_on_curved_faces_finds_the_closest_point():
     assert np.max(np.abs(np.linalg.norm(foot - x, axis=1) - dist)) < 1e-12
 
 
+def test_projection_on_flat_faces_reaches_edges_and_corners():
+    """3-node faces: the foot of a point above a triangle is its orthogonal projection, of a
+    point beyond an edge or a corner the nearest point of that edge or corner (closed form),
+    and the nearer of two triangles wins."""
+    from fe.projection import project_on_faces
+
+    points = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [5.0, 0.0, 1.0], [7.0, 0.0, 1.0],
+                       [5.0, 2.0, 1.0]])
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    x = np.array([[0.5, 0.5, 0.3],      # above face 0's interior
+                  [1.5, 1.5, 0.0],      # beyond its hypotenuse: foot (1, 1, 0)
+                  [-1.0, -2.0, 0.4],    # beyond its corner 0
+                  [5.5, 0.5, 1.2]])     # above face 1
+    xi, face, dist = project_on_faces(points, faces, x)
+    assert face.tolist() == [0, 0, 0, 1]
+    assert np.allclose(dist, [0.3, np.sqrt(0.5), np.sqrt(1.0 + 4.0 + 0.16), 0.2], atol=1e-12)
+    assert np.allclose(xi, [[0.25, 0.25], [0.5, 0.5], [0.0, 0.0], [0.25, 0.25]], atol=1e-12)
+
+
 def test_projection_with_hints_is_the_full_search():
     """Hinted faces (the last feet of points that moved by up to 20 um, some hints wrong or
     missing) give the full search's feet exactly on a P2 cylinder face (R 24 mm), at a point
     within 10 um of it; a hint whose foot falls on its face's edge is searched again."""
-    from fe.constraints import project_on_faces
+    from fe.projection import project_on_faces
 
     mesh, faces, before, _ = _points_near_a_cylinder_face(400, seed=1)
     rng = np.random.default_rng(1)
