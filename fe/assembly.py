@@ -7,9 +7,9 @@ dof = 3 node + component. Units: mm, MPa -> K in N/mm.
 
 Everything is vectorized over elements (in cache-sized chunks): straight elements contract
 per-element Jacobian coefficients with a constant reference tensor in one matrix product,
-curved (isoparametric P2) elements sum over quadrature points. The sparse matrix is built
-from one sort of the element node pairs and a bincount per block component
-(:func:`scatter_blocks`); there is no per-element Python loop.
+curved (isoparametric P2) elements sum over quadrature points. The sparse matrix is gathered
+row by row from the element blocks (`fe.scatter.scatter_blocks`); there is no per-element
+Python loop.
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from .elements import TET_EDGES, tet_shape
 from .errors import FEInputError
 from .mesh import TetMesh
 from .quadrature import tet_rule
+from .scatter import scatter_blocks
 
 
 @dataclass(frozen=True)
@@ -198,37 +199,6 @@ def element_stiffness(mesh: TetMesh, material: Material, quadrature_order: int |
                 kernel(np.ascontiguousarray(x[..., sel]), dref, w, lam, mu, part)
                 out[:, start + sel] = part
     return out.reshape(3, 3, m, nn, nn)
-
-
-def scatter_blocks(cells: np.ndarray, blocks: np.ndarray, n_nodes: int) -> sp.csr_matrix:
-    """Sum element blocks (b, b, m, nn, nn) into a CSR matrix of size (b n_nodes)^2.
-
-    Entry (i, j, e, a, c) goes to row b*cells[e, a] + i, column b*cells[e, c] + j. The node
-    pairs are sorted once; every entry's rank among the unique pairs drives one bincount
-    per block component, and the sorted blocks form a BSR matrix converted to CSR.
-    """
-    bs = blocks.shape[0]
-    keys = (cells[:, :, None] * np.int64(n_nodes) + cells[:, None, :]).ravel()
-    perm = np.argsort(keys)
-    skeys = keys[perm]
-    first = np.concatenate([[True], skeys[1:] != skeys[:-1]])
-    rank = np.empty(keys.size, dtype=np.int64)
-    rank[perm] = np.cumsum(first) - 1
-    ukeys = skeys[first]
-    nb = ukeys.size
-    flat = blocks.reshape(bs * bs, -1)
-    data = np.empty((bs * bs, nb))
-    for k in range(bs * bs):
-        data[k] = np.bincount(rank, weights=flat[k], minlength=nb)
-    brow = ukeys // n_nodes
-    itype = np.int32 if bs * bs * nb < 2**31 else np.int64
-    indptr = np.zeros(n_nodes + 1, dtype=itype)
-    np.cumsum(np.bincount(brow, minlength=n_nodes), out=indptr[1:])
-    indices = (ukeys - brow * n_nodes).astype(itype)
-    if bs == 1:
-        return sp.csr_matrix((data[0], indices, indptr), shape=(n_nodes, n_nodes))
-    blocks_sorted = np.ascontiguousarray(data.T).reshape(nb, bs, bs)
-    return sp.bsr_matrix((blocks_sorted, indices, indptr), shape=(bs * n_nodes, bs * n_nodes)).tocsr()
 
 
 def assemble_stiffness(mesh: TetMesh, material: Material,

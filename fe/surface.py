@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .assembly import scatter_blocks
+from .scatter import scatter_blocks
 from .elements import TRI_NODES, tri_shape
 from .errors import FEInputError
 from .mesh import TetMesh

@@ -193,6 +193,32 @@ class InvoluteCurve(ProfileCurve):
         c, s = np.cos(theta), np.sin(theta)
         return du * np.column_stack([dr * c - radius * s * dth, dr * s + radius * c * dth])
 
+    def project(self, points):
+        """Closest points from the involute's normals, which are the tangents of its base
+        circle: the point C(u) at roll angle u has its normal through the base-circle point at
+        polar angle psi_b - u (side +1), so a point P at radius rho > r_b and polar angle phi
+        lies on the normals at u = psi_b - phi +- arccos(r_b / rho) (the one nearest to the
+        flank's roll range, modulo 2 pi). Of those two, clamped to the flank, and the flank's
+        ends, the nearest is the closest point; points inside the base circle take the
+        sampled Newton search of `ProfileCurve.project`."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        q = p * np.array([1.0, float(self.side)])              # mirrored onto the side +1 involute
+        rho = np.hypot(q[:, 0], q[:, 1])
+        outside = rho > self.base_radius_mm
+        u0, u1 = self._roll(self.r0_mm), self._roll(self.r1_mm)
+        reach = np.arccos(np.minimum(self.base_radius_mm / np.where(outside, rho, 1.0), 1.0))
+        base = self.half_angle_base_rad - np.arctan2(q[:, 1], q[:, 0])
+        candidates = [np.zeros(len(p)), np.ones(len(p))]
+        for u in (base + reach, base - reach):
+            u = u - 2.0 * np.pi * np.round((u - 0.5 * (u0 + u1)) / (2.0 * np.pi))
+            candidates.append(np.clip((u - u0) / (u1 - u0), 0.0, 1.0))
+        t_all = np.stack(candidates)                                          # (4, k)
+        d2 = np.stack([((self._point(t) - p) ** 2).sum(axis=1) for t in t_all])
+        t = t_all[np.argmin(d2, axis=0), np.arange(len(p))]
+        if not outside.all():
+            t[~outside] = super().project(p[~outside])[1]
+        return self._point(t), t
+
 
 @dataclass(frozen=True)
 class TrochoidFilletCurve(ProfileCurve):

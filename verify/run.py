@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -58,18 +60,25 @@ class AngleState:
     the wave generator, by the circular spline, and the holding torque of the rotation
     constraint (minus their sum; 0 by symmetry on the quarter ring).
     contact: the flexspline's part of the contact result (`flexspline_view`); bearing,
-    bearing_without_circular_spline: the ball loads of the two stages (bearing model only).
+    bearing_without_circular_spline: the ball loads of the two stages (bearing model only);
+    alone_summary: makes the stress summary of the wave generator alone, which only the
+    report of the finest mesh level reads (`summary_without_circular_spline`, made once).
     """
 
     wg_angle_rad: float
     contact: ContactResult
     stress: fe.StressResult
     summary: StressSummary
-    summary_without_circular_spline: StressSummary
+    alone_summary: Callable[[], StressSummary]
     teeth: list[ToothRow]
     torque_nmm: dict[str, float]
     bearing: BearingState | None = None
     bearing_without_circular_spline: BearingState | None = None
+
+    @cached_property
+    def summary_without_circular_spline(self) -> StressSummary:
+        """The stress summary of the wave generator alone."""
+        return self.alone_summary()
 
 
 @dataclass(frozen=True)
@@ -224,7 +233,9 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
             alone = _solve_stage(model, system, WAVE_GENERATOR_STAGE, alone, carried, mesh_report.width_mm, columns,
                                  restarts, label)
             u_alone = alone.u if alone is not None else system.solve(np.zeros(model.mesh.n_dofs))
-            summary_alone = summarize_stress(mesh, recovery.compute(u_alone[:mesh.n_dofs]), limit, pair, psi, extent)
+
+            def summary_alone(u: np.ndarray = u_alone[:mesh.n_dofs], psi: float = psi) -> StressSummary:
+                return summarize_stress(mesh, recovery.compute(u), limit, pair, psi, extent)
         with log.step(f"stage 2: wave generator and circular spline {label}", "contact_s"):
             full = _squeeze(model, system, alone, carried, mesh_report.width_mm, columns, restarts, findings, psi,
                             label)
@@ -239,7 +250,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
         balls = model.balls
         states.append(AngleState(wg_angle_rad=float(psi), contact=contact, stress=stress,
                                  summary=summarize_stress(mesh, stress, limit, pair, psi, extent),
-                                 summary_without_circular_spline=summary_alone, teeth=teeth,
+                                 alone_summary=summary_alone, teeth=teeth,
                                  torque_nmm=_torques(contact, extent, width_scale),
                                  bearing=None if balls is None else balls.state(full),
                                  bearing_without_circular_spline=None if balls is None or alone is None

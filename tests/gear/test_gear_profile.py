@@ -189,6 +189,25 @@ def test_projection_onto_exact_curves_is_accurate(seed_design):
         assert np.allclose(t_back, t, atol=1e-8)
 
 
+def test_involute_projection_from_the_base_circle_equals_the_newton_search(seed_design):
+    """The involute's closed-form feet (its normals are the base circle's tangents) are those of
+    the generic sampled Newton search, for points up to 0.15 mm off both flanks of either gear,
+    beyond the flank's ends (clamped feet) and inside the base circle (the search itself)."""
+    from gear.curves import ProfileCurve
+
+    rng = np.random.default_rng(2)
+    for section in (flexspline_section(seed_design), circular_spline_section(seed_design)):
+        flank = section.flank
+        for curve in (flank, dataclasses.replace(flank, side=-flank.side)):
+            on = curve.evaluate(np.clip(rng.uniform(-0.3, 1.3, 3000), 0.0, 1.0))
+            pts = on + rng.uniform(-0.15, 0.15, on.shape)
+            pts[:100] *= 0.9 * curve.base_radius_mm / np.hypot(pts[:100, 0], pts[:100, 1])[:, None]
+            foot, t = curve.project(pts)
+            foot_search, t_search = ProfileCurve.project(curve, pts)
+            assert np.max(np.linalg.norm(foot - foot_search, axis=1)) < 1e-12
+            assert np.mean((t == 0.0) | (t == 1.0)) > 0.1          # clamped feet are tested too
+
+
 def _small_gear(shift: float, teeth: int = 20) -> GearDesign:
     return GearDesign(module_mm=1.0, pressure_angle_rad=np.radians(20.0), teeth_flexspline=teeth,
                       teeth_circular=teeth + 2, wave_number=2,
