@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
@@ -76,14 +77,50 @@ def element_gradients(mesh: TetMesh, xi: np.ndarray) -> tuple[np.ndarray, np.nda
 
     Returns G (m, q, nn, 3) with G[e, q, a] = grad N_a (1/mm) and det J (m, q) (mm^3 per
     reference volume). Raises FEInputError on an inverted or degenerate element.
+    J_ij = dx_i / dxi_j = sum_a x_ai dN_a/dxi_j and G_a = J^-T dN_a/dxi, J^-1 from its adjugate,
+    per element and point in a numba kernel (`_gradients`: the elements split between the
+    threads, G written in its final layout).
     """
     _, dref = tet_shape(xi, mesh.order)  # (q, nn, 3)
     nq, nn = dref.shape[:2]
-    inv, det = _jacobian_soa(mesh.points[mesh.cells].transpose(1, 2, 0), dref)
+    grads, det = np.empty((mesh.n_cells, nq, nn, 3)), np.empty((mesh.n_cells, nq))
+    _gradients(np.ascontiguousarray(mesh.points, dtype=np.float64), np.ascontiguousarray(mesh.cells, dtype=np.int64),
+               np.ascontiguousarray(dref), grads, det)
     _check_det(det)
-    m = det.shape[1]
-    grads = np.matmul(dref, inv.reshape(nq, 3, 3 * m)).reshape(nq, nn, 3, m)
-    return np.ascontiguousarray(grads.transpose(3, 0, 1, 2)), np.ascontiguousarray(det.T)
+    return grads, det
+
+
+@numba.njit(parallel=True, cache=True)
+def _gradients(points: np.ndarray, cells: np.ndarray, dref: np.ndarray, grads: np.ndarray, det: np.ndarray) -> None:
+    """G (m, q, nn, 3) and det J (m, q) into `grads` and `det` (`element_gradients`)."""
+    nq, nn = dref.shape[0], dref.shape[1]
+    for e in numba.prange(cells.shape[0]):
+        for q in range(nq):
+            j00 = j01 = j02 = j10 = j11 = j12 = j20 = j21 = j22 = 0.0
+            for a in range(nn):
+                x0, x1, x2 = points[cells[e, a], 0], points[cells[e, a], 1], points[cells[e, a], 2]
+                d0, d1, d2 = dref[q, a, 0], dref[q, a, 1], dref[q, a, 2]
+                j00 += x0 * d0
+                j01 += x0 * d1
+                j02 += x0 * d2
+                j10 += x1 * d0
+                j11 += x1 * d1
+                j12 += x1 * d2
+                j20 += x2 * d0
+                j21 += x2 * d1
+                j22 += x2 * d2
+            c00, c01, c02 = j11 * j22 - j12 * j21, j12 * j20 - j10 * j22, j10 * j21 - j11 * j20
+            c10, c11, c12 = j02 * j21 - j01 * j22, j00 * j22 - j02 * j20, j01 * j20 - j00 * j21
+            c20, c21, c22 = j01 * j12 - j02 * j11, j02 * j10 - j00 * j12, j00 * j11 - j01 * j10
+            d = j00 * c00 + j01 * c01 + j02 * c02       # det J; J^-1 = C^T / det (C the cofactors)
+            det[e, q] = d
+            r = 1.0 / d if d != 0.0 else 0.0
+            for a in range(nn):
+                d0, d1, d2 = dref[q, a, 0], dref[q, a, 1], dref[q, a, 2]
+                # G_i = sum_j (J^-1)_ji dN/dxi_j = sum_j C_ij dN/dxi_j / det
+                grads[e, q, a, 0] = (c00 * d0 + c01 * d1 + c02 * d2) * r
+                grads[e, q, a, 1] = (c10 * d0 + c11 * d1 + c12 * d2) * r
+                grads[e, q, a, 2] = (c20 * d0 + c21 * d1 + c22 * d2) * r
 
 
 def _quadrature(mesh: TetMesh, quadrature_order: int | None) -> tuple[np.ndarray, np.ndarray]:
