@@ -2,7 +2,8 @@
 
 Every curve is a map t in [0, 1] -> (x, y) in mm. `project` finds the closest point on
 the curve (clamped to its ends) by dense sampling followed by Newton iterations on
-f(t) = (C(t) - P) . C'(t) = 0, which converges to well below 1e-9 mm.
+f(t) = (C(t) - P) . C'(t) = 0, which converges to well below 1e-9 mm, a point stopping once its
+step is below 1e-15; the arcs and the involute project in closed form.
 """
 from __future__ import annotations
 

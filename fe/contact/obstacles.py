@@ -39,8 +39,8 @@ __all__ = [
 
 _BODY_SIDES = ("outside", "inside")
 
-# (xy (k, 2), a point of the polyline near each one's foot (k, 2), its nearest sample) ->
-# (exact foot points (k, 2), unit normals (k, 2) pointing out of the region enclosed by the curve).
+# (xy (k, 2), hints (k, 2): the polyline's sample nearest to each point) -> (exact foot points
+# (k, 2), unit normals (k, 2) pointing out of the region enclosed by the curve).
 RefineCallback = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
