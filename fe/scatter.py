@@ -96,11 +96,12 @@ def scatter_blocks(cells: np.ndarray, blocks: np.ndarray, n_nodes: int) -> sp.cs
     order = np.argsort(flat, kind="stable")
     node_ptr = np.zeros(n_nodes + 1, np.int64)
     np.cumsum(np.bincount(flat, minlength=n_nodes), out=node_ptr[1:])
+    node_elems, node_local = np.divmod(order, nn)        # element and local index of each incidence
     threads = numba.get_num_threads()
-    ptr, cols = _node_pattern(cells, node_ptr, order // nn, n_nodes, threads)
+    ptr, cols = _node_pattern(cells, node_ptr, node_elems, n_nodes, threads)
     nnz = bs * bs * int(ptr[-1])
     indices, data = np.empty(nnz, np.int64), np.zeros(nnz)
-    _gather_rows(cells, blocks, node_ptr, order // nn, order % nn, ptr, cols, n_nodes, threads, indices, data)
+    _gather_rows(cells, blocks, node_ptr, node_elems, node_local, ptr, cols, n_nodes, threads, indices, data)
     indptr = np.zeros(bs * n_nodes + 1, np.int64)
     indptr[1:] = np.cumsum(np.repeat(bs * np.diff(ptr), bs))
     itype = np.int32 if max(nnz, bs * n_nodes) < 2**31 else np.int64

@@ -347,29 +347,27 @@ class PrismaticCurve(Obstacle):
         return s_out, grad
 
     def _refined(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The points to refine (indices, those within `refine_within_mm` of the polyline) and
-        their nearest samples (m, 2). The nearest sample, at d1, bounds the polyline distance
+        """Which points to refine ((k,) bool, those within `refine_within_mm` of the polyline)
+        and their nearest samples (m, 2). The nearest sample, at d1, bounds the polyline distance
         d by d1 - h/2 <= d <= d1: only the points between the bounds need the polyline's
         closest point to be told apart, the others skip it."""
         if self.refine is None:
-            return np.zeros(0, dtype=np.int64), np.zeros((0, 2))
+            return np.zeros(len(xy), dtype=bool), np.zeros((0, 2))
         d1, nearest = self._tree.query(xy, k=1, workers=-1)
         near = d1 <= self.refine_within_mm
         between = np.flatnonzero(~near & (d1 - 0.5 * self._sample_spacing <= self.refine_within_mm))
         if between.size:
             near[between] = self._closest(xy[between])[2] <= self.refine_within_mm
-        picked = np.flatnonzero(near)
-        return picked, self._samples[nearest[picked]]
+        return near, self._samples[nearest[near]]
 
     def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p = _as_points(points)
         xy = p[:, :2]
         near, hint = self._refined(xy)
         s_out, grad = np.empty(len(xy)), np.empty((len(xy), 2))   # signed distance out of the region
-        far = np.setdiff1d(np.arange(len(xy)), near, assume_unique=True)
-        if far.size:
-            s_out[far], grad[far] = self._polyline(xy[far])
-        if near.size:
+        if not near.all():
+            s_out[~near], grad[~near] = self._polyline(xy[~near])
+        if near.any():
             foot_exact, grad_exact = self.refine(xy[near], hint)
             foot_exact = np.asarray(foot_exact, dtype=float).reshape(-1, 2)
             grad_exact = np.asarray(grad_exact, dtype=float).reshape(-1, 2)
