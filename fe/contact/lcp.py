@@ -19,8 +19,9 @@ Two active-set methods:
   C = L L^T: min |L^T lam + L^-1 q|^2 subject to lam >= 0 is the same QP.
 
 `solve_lcp` tries pivoting from the given guess with a small budget, otherwise (or without a
-guess, or when the guess leads to a singular block) takes the NNLS active set, then polishes it
-with pivoting (normally one step). The budget of 20 steps: from the seed squeeze's contact set,
+guess, or when the guess leads to a singular block) takes the NNLS active set (on a working set
+of rows grown from the guess and the penetrating rows, `_nnls_active`), then polishes it with
+pivoting (normally one step). The budget of 20 steps: from the seed squeeze's contact set,
 after 971 new candidate rows joined, the pivoting needed 12 steps (0.07 s), the NNLS route 1.5 s.
 
 The pivoting's block systems C_FF lam_F = -q_F are solved by Cholesky; an indefinite block (a
@@ -112,8 +113,8 @@ def _pivoting(c: np.ndarray, q: np.ndarray, act: np.ndarray, tol_w: float, tol_l
                           "min w [mm]": float(w.min()), "min lam [N]": float(lam.min())})
 
 
-def _nnls_active(c: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Contact set {lam > 0} of the QP by Lawson-Hanson NNLS on C = L L^T."""
+def _nnls(c: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The QP's minimiser lam >= 0 by Lawson-Hanson NNLS on C = L L^T."""
     jitter = 0.0
     for _ in range(4):
         try:
@@ -125,7 +126,29 @@ def _nnls_active(c: np.ndarray, q: np.ndarray) -> np.ndarray:
         raise FEContactError("compliance matrix is not positive definite")
     rhs = -sla.solve_triangular(low, q, lower=True, check_finite=False)
     lam, _ = nnls(low.T, rhs, maxiter=max(50, 10 * q.size))
-    return lam > 0.0
+    return lam
+
+
+def _nnls_active(c: np.ndarray, q: np.ndarray, tol_w: float, guess: np.ndarray | None) -> np.ndarray:
+    """Contact set {lam > 0} of the QP by NNLS on a working set W of rows, grown until it holds it.
+
+    W starts as the guess and the rows with q_i < 0; the NNLS on W satisfies the conditions on
+    W (lam_W >= 0, w_W >= 0, complementary), and a row outside W with lam_i = 0 satisfies them
+    when w_i = q_i + C_iW lam_W >= -tol_w. The rows that do not are added to W and the NNLS is
+    repeated until none is left: then lam is the LCP's solution, at the cost of NNLS on W instead of on all rows (on
+    the seed gear's 2169 candidate rows, when the circular spline's points join: W 350 -> 1270
+    rows, 1.2 s instead of 2.3 s, the same contact set).
+    """
+    work = q < 0.0 if guess is None else guess | (q < 0.0)
+    while True:
+        rows = np.flatnonzero(work)
+        lam = _nnls(c[np.ix_(rows, rows)], q[rows])
+        outside = ~work & (q + c[:, rows] @ lam < -tol_w)
+        if not outside.any():
+            active = np.zeros(q.size, dtype=bool)
+            active[rows] = lam > 0.0
+            return active
+        work |= outside
 
 
 def solve_lcp(c: np.ndarray, q: np.ndarray, active: np.ndarray | None = None,
@@ -143,10 +166,10 @@ def solve_lcp(c: np.ndarray, q: np.ndarray, active: np.ndarray | None = None,
         raise FEContactError(f"compliance shape {c.shape} does not match q of size {q.size}")
     if q.size == 0:
         return LCPSolution(np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool), 0)
-    if active is not None and np.any(active):
+    guess = None if active is None or not np.any(active) else np.asarray(active, dtype=bool)
+    if guess is not None:
         try:
-            return _pivoting(c, q, np.asarray(active, dtype=bool), tol_w, tol_lam, warm_iter, backup,
-                             singular_ok=False)
+            return _pivoting(c, q, guess, tol_w, tol_lam, warm_iter, backup, singular_ok=False)
         except FEContactError:
             pass
-    return _pivoting(c, q, _nnls_active(c, q), tol_w, tol_lam, max_iter, backup)
+    return _pivoting(c, q, _nnls_active(c, q, tol_w, guess), tol_w, tol_lam, max_iter, backup)

@@ -84,3 +84,24 @@ def test_a_guess_into_a_singular_block_falls_back_to_nnls():
     guess[[0, 20]] = True
     sol = solve_lcp(c, q, active=guess, tol_w=1e-12)
     assert sol.lam.min() >= 0.0 and sol.w.min() >= -1e-10 and np.abs(sol.lam * sol.w).max() < 1e-10
+
+
+def test_working_set_nnls_finds_the_rows_a_bending_ring_pulls_in():
+    """The NNLS route's working set starts from the guess and the penetrating rows (q < 0) and grows
+    by the rows its solution leaves penetrating: on a ring-like compliance with negative
+    off-diagonals (pressing one side pulls the other in) rows with q > 0 must join, and the set
+    is that of NNLS on all rows."""
+    from fe.contact.lcp import _nnls_active
+
+    m = 120
+    theta = 2.0 * np.pi * np.arange(m) / m
+    c = sum(np.cos(k * (theta[:, None] - theta[None, :])) / k**3 for k in range(2, 12)) + 1e-3 * np.eye(m)
+    q = 0.05 + 0.02 * np.cos(theta)
+    q[:6] = -0.1                                                 # pressed at 0 deg only
+    low = sla.cholesky(c, lower=True)
+    ref, _ = nnls(low.T, -sla.solve_triangular(low, q, lower=True))
+    active = _nnls_active(c, q, 1e-12, None)
+    assert active[6:].any()                                      # rows that were not penetrating joined
+    assert np.array_equal(active, ref > 0.0)
+    sol = solve_lcp(c, q, tol_w=1e-12)
+    assert np.allclose(sol.lam, ref, atol=1e-9) and sol.w.min() >= -1e-10
