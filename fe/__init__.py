@@ -3,7 +3,7 @@
 Public API::
 
     TetMesh, boundary_faces, merge_meshes, Material, assemble_stiffness, assemble_mass, Body, Bodies,
-    Constraints, ConstraintSet, LinearSystem,
+    Constraints, ConstraintSet, LinearSystem, PreparedFactor, prepare_factor,
     pressure_load, traction_load, stress_load, body_force_load,
     surface_mass_matrix, face_normals_at_quadrature, tag_area, nodal_normals,
     compute_stress, StressRecovery, StressResult, von_mises, principal_stresses, max_shear, strain_energy,
@@ -20,7 +20,7 @@ from .errors import FEError, FEInputError, FEMemoryError, FESolverError
 from .loads import body_force_load, pressure_load, stress_load, traction_load
 from .mesh import TetMesh, boundary_faces, merge_meshes
 from .io import write_pvd, write_vtu
-from .solvers import LinearSystem, available_solvers, rigid_body_modes
+from .solvers import LinearSystem, PreparedFactor, available_solvers, prepare_factor, rigid_body_modes
 from .stress import StressRecovery, StressResult, compute_stress, max_shear, principal_stresses, strain_energy, von_mises
 from .surface import face_normals_at_quadrature, nodal_normals, surface_mass_matrix, tag_area
 
@@ -28,7 +28,7 @@ from . import contact  # noqa: E402  (contact solver, built on the API above)
 
 __all__ = [
     "TetMesh", "boundary_faces", "merge_meshes", "Material", "assemble_stiffness", "Bodies", "Body",
-    "assemble_mass", "Constraints", "ConstraintSet", "LinearSystem", "available_solvers",
+    "assemble_mass", "Constraints", "ConstraintSet", "LinearSystem", "PreparedFactor", "prepare_factor", "available_solvers",
     "rigid_body_modes", "pressure_load", "traction_load", "stress_load", "body_force_load",
     "surface_mass_matrix", "face_normals_at_quadrature", "tag_area", "nodal_normals",
     "compute_stress", "StressRecovery", "StressResult", "von_mises", "principal_stresses", "max_shear",

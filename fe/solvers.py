@@ -27,9 +27,13 @@ sparse half solves of a second Cholesky factor of K_r (`fe.sparse_forward`), mad
 from __future__ import annotations
 
 import ctypes
+import glob
 import logging
+import os
+import sys
+from dataclasses import dataclass, field
 from enum import StrEnum
-from functools import cached_property
+from functools import cache, cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -39,7 +43,7 @@ from common.progress import Progress
 
 from .constraints import Constraints, ConstraintSet
 from .errors import FEInputError, FEMemoryError, FESolverError
-from .sparse_forward import SparseCholesky, gram, nested_dissection
+from .sparse_forward import SparseCholesky, gram, matrix_fingerprint, nested_dissection
 
 
 
@@ -101,9 +105,7 @@ class _Pardiso(_Backend):
     name = "pardiso"
 
     def __init__(self, A: sp.csr_matrix, progress: Progress, limit: float, ordering: np.ndarray):
-        import pypardiso
-
-        self._lib = pypardiso.PyPardisoSolver(mtype=2)._mkl_pardiso
+        self._lib = _mkl_pardiso()
         U = sp.triu(A, format="csr")
         U.sort_indices()
         self.n = U.shape[0]
@@ -231,11 +233,28 @@ class _AmgCg(_Backend):
         return out.reshape(b.shape)
 
 
+@cache
+def _mkl_pardiso() -> ctypes._CFuncPtr:
+    """MKL's ``pardiso`` entry point, looked up once per process.
+
+    pypardiso finds ``libmkl_rt`` with a recursive search of the environment's whole tree each time
+    it makes a solver (0.2-0.7 s each, several per run); its module-level solver has found it on
+    import, so that one's handle is kept. When the library sits in ``sys.prefix/lib`` (a pip
+    install of mkl), it is named to pypardiso (``PYPARDISO_MKL_RT``, unless set already) before
+    the import, which skips even that search.
+    """
+    if "PYPARDISO_MKL_RT" not in os.environ:
+        found = sorted(glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*")), key=len)
+        if found:
+            os.environ["PYPARDISO_MKL_RT"] = found[0]
+    import pypardiso
+
+    return pypardiso.ps._mkl_pardiso
+
+
 def _pardiso_available() -> bool:
     try:
-        import pypardiso
-
-        pypardiso.PyPardisoSolver()
+        _mkl_pardiso()
         return True
     except Exception:
         return False
@@ -281,6 +300,31 @@ def _check_rigid_modes(constraints: ConstraintSet, points: np.ndarray) -> None:
                             "mode(s) free: the stiffness is singular; fix more DOFs")
 
 
+@dataclass(frozen=True)
+class PreparedFactor:
+    """The METIS ordering of a system's reduced stiffness K_r and its sparse half solves' factor,
+    made ahead of the `LinearSystem` (e.g. in another process, `prepare_factor`), which then
+    skips both. ``timings`` (s): "reduce", "ordering", "half_factor" as they were spent."""
+
+    ordering: np.ndarray
+    half_factor: SparseCholesky
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def prepare_factor(K: sp.spmatrix, constraints: Constraints | ConstraintSet) -> PreparedFactor:
+    """The ordering and the half solves' factor that ``LinearSystem(K, constraints)`` would make
+    (the same reduction K_r = T^T K T, `fe.sparse_forward.nested_dissection`,
+    `fe.sparse_forward.SparseCholesky`), for ``LinearSystem(..., prepared=...)``."""
+    built = constraints.build() if isinstance(constraints, Constraints) else constraints
+    timings: dict[str, float] = {}
+    progress = Progress("fe.solvers", timings)
+    with progress.step(f"reducing {built.n_dofs:,} DOF to {built.n_free:,} unknowns", "reduce"):
+        Kr = built.reduce_matrix(sp.csr_matrix(K))
+    with progress.step(f"METIS ordering of {Kr.shape[0]:,} unknowns", "ordering"):
+        ordering = nested_dissection(Kr)
+    return PreparedFactor(ordering, SparseCholesky(Kr, progress, ordering), timings)
+
+
 class LinearSystem:
     """Constrained linear-elastic system, factored once, solved for many right-hand sides.
 
@@ -305,6 +349,9 @@ class LinearSystem:
         (taken from the Constraints' mesh when omitted).
     amg_tol, amg_maxiter : float, int
         CG stopping rule (relative residual, iterations) for "amg-cg".
+    prepared : PreparedFactor, optional
+        The ordering and half solves' factor of this K_r made ahead (`prepare_factor`): used
+        instead of making them (FEInputError if they were made from another matrix).
 
     Attributes
     ----------
@@ -353,7 +400,7 @@ class LinearSystem:
 
     def __init__(self, K: sp.spmatrix, constraints: Constraints | ConstraintSet, solver: str = "auto",
                  memory_limit_bytes: float | None = None, points: np.ndarray | None = None,
-                 amg_tol: float = 1e-10, amg_maxiter: int = 500) -> None:
+                 amg_tol: float = 1e-10, amg_maxiter: int = 500, prepared: PreparedFactor | None = None) -> None:
         if solver not in tuple(Solver):
             raise FEInputError("solver", solver, f"one of {[k.value for k in Solver]}")
         solver = Solver(solver)
@@ -379,6 +426,14 @@ class LinearSystem:
             _check_rigid_modes(constraints, np.asarray(points, dtype=float))
         candidates = self._choose(solver, limit)
         self._ordering: np.ndarray | None = None
+        self._half_factor: SparseCholesky | None = None
+        if prepared is not None:
+            if prepared.half_factor.fingerprint != matrix_fingerprint(Kr):
+                raise FEInputError("prepared", "a factor of another matrix", "one made by prepare_factor "
+                                   "from this system's K and constraints")
+            self._ordering, self._half_factor = prepared.ordering, prepared.half_factor
+            self._progress.say(f"METIS ordering and half-solve factor made ahead ({prepared.half_factor.nnz:,} "
+                               "nonzeros)")
         for k, name in enumerate(candidates):
             self._progress.say(f"solver {name} for {self.n_free:,} unknowns")
             try:
@@ -392,7 +447,6 @@ class LinearSystem:
         self.memory_estimate_bytes = float(self.backend.memory_estimate_bytes)
         self._Kr = Kr if self.backend.direct else None     # for the sparse half solves' factor
         self._limit = limit
-        self._half_factor: SparseCholesky | None = None
         self.half_solves = True
 
     def _choose(self, solver: str, limit: float) -> list[str]:

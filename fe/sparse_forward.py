@@ -24,7 +24,7 @@ from common.progress import Progress
 
 from .errors import FESolverError
 
-__all__ = ["SparseCholesky", "gram", "nested_dissection"]
+__all__ = ["SparseCholesky", "gram", "matrix_fingerprint", "nested_dissection"]
 
 
 @numba.njit(cache=True)
@@ -171,6 +171,17 @@ def nested_dissection(A: sp.csr_matrix) -> np.ndarray:
     return np.argsort(rank[group], kind="stable")
 
 
+def matrix_fingerprint(A: sp.spmatrix) -> tuple[int, int, float, float]:
+    """(n, nnz, sum of the values, sum of the values weighted by their column + 1) of a sparse
+    matrix in canonical CSR form: tells whether a factor was made from this matrix (the same
+    matrix assembled in another process gives the same numbers, bit for bit)."""
+    A = sp.csr_matrix(A)
+    if not A.has_canonical_format:
+        A = A.copy()
+        A.sum_duplicates()
+    return (int(A.shape[0]), int(A.nnz), float(A.data.sum()), float(A.data @ (A.indices + 1.0)))
+
+
 class SparseCholesky:
     """The factor P A P^T = L L^T of an SPD matrix A (n, n), kept for sparse forward substitutions.
 
@@ -186,6 +197,8 @@ class SparseCholesky:
         Nonzeros of L.
     memory_bytes : float
         Memory of L's arrays (values and row indices).
+    fingerprint : tuple
+        `matrix_fingerprint` of A.
     """
 
     def __init__(self, A: sp.spmatrix, progress: Progress, order: np.ndarray | None = None) -> None:
@@ -193,6 +206,7 @@ class SparseCholesky:
 
         A = sp.csr_matrix(A)
         self.n = A.shape[0]
+        self.fingerprint = matrix_fingerprint(A)
         if order is None:
             with progress.step(f"METIS ordering of {self.n:,} unknowns for the sparse half solves", "half_factor"):
                 order = nested_dissection(A)

@@ -103,6 +103,17 @@ def _kept_signal_handlers() -> Iterator[None]:
                 signal.signal(sig, handler)
 
 
+_threads = 0
+
+
+def set_tetwild_threads(count: int) -> None:
+    """Threads pytetwild may use in this process (0: all cores, the default). A background
+    process meshing beside a running solve takes 1: with all cores, pytetwild's threads waited on
+    the busy core and a piece took 34 s instead of 5-10 s (small case, level 2)."""
+    global _threads
+    _threads = int(count)
+
+
 def tetrahedralize_piece(outline: HalfPitchOutline, width_mm: float, size_tooth_mm: float,
                          size_rim_mm: float, envelope_mm: float,
                          num_opt_iter: int) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +124,7 @@ def tetrahedralize_piece(outline: HalfPitchOutline, width_mm: float, size_tooth_
         warnings.simplefilter("ignore", PyVistaDeprecationWarning)  # pytetwild 0.4.2's accessor
         grid = pytetwild.tetrahedralize_pv(
             surface, edge_length_abs=size_rim_mm, epsilon=envelope_mm / diag,
-            num_opt_iter=num_opt_iter, sizing_field=sizing_grid(
+            num_opt_iter=num_opt_iter, num_threads=_threads, sizing_field=sizing_grid(
                 outline, width_mm, size_tooth_mm, size_rim_mm), sizing_field_scalars="size")
     cells = grid.cells_dict[pv.CellType.TETRA].astype(np.int64)
     return np.asarray(grid.points, dtype=float), cells

@@ -43,12 +43,14 @@ from .contact_zone import ContactPatch, resolve_patches
 from .fatigue import FatigueResult, fatigue_check
 from .grading import coarse_contact_findings, graded_mesh_options
 from .model import CIRCULAR_SPLINE_STAGE, WAVE_GENERATOR_STAGE, BearingState, FEModel, build_model
+from .prefetch import mesh_fingerprint
 from .settings import VerifySettings
 from .stress_checks import StressSummary, summarize_stress
 from .teeth import ToothRow, compare_teeth
 from .tip_indentation import ROW_SPACING_MM, tip_indentation_mm
 
 if TYPE_CHECKING:
+    from .prefetch import PreparedLevel
     from .verdict import StressCheck
 
 
@@ -179,16 +181,37 @@ def verification_mesh_options(case: Case, wg_angles: int, mesh_options: MeshOpti
     return dataclasses.replace(options, extent=ExtentKind.HALF) if wg_angles > 1 else options
 
 
+def level_mesh(case: Case, mesh_options: MeshOptions | None, cache_dir: Path | None,
+               wg_angles: int) -> tuple[fe.TetMesh, MeshReport]:
+    """The flexspline mesh (mm) of a run with these arguments (`run_verification`), from the
+    cache when it is there."""
+    return build_flexspline_mesh(flexspline_section(case.design), verification_mesh_options(case, wg_angles, mesh_options),
+                                 name=case.name, cache_dir=cache_dir)
+
+
+def first_model(case: Case, pair: MeshingPair, mesh: fe.TetMesh, mesh_report: MeshReport,
+                angles_rad: np.ndarray) -> FEModel:
+    """The FE model of a run at its first wave-generator angle (rad)."""
+    return build_model(pair, mesh, case.settings, mesh_report.extent.kind, float(angles_rad[0]),
+                       mesh_report.plane_strain)
+
+
 def run_verification(case: Case, mesh_options: MeshOptions | None = None,
                      cache_dir: Path | None = None, wg_angles: int = 1,
-                     start: Verification | None = None) -> Verification:
+                     start: Verification | None = None, prepared: PreparedLevel | None = None,
+                     on_squeeze: Callable[[], None] | None = None) -> Verification:
     """Verify one design candidate at `wg_angles` wave-generator angles over one flexspline
     pitch (1: angle 0 on the case's extent, quarter by default; more: a half ring).
 
     `start`: the verification of the same case on another mesh (the previous level), whose
     converged contact at each angle starts this run's stages (`fe.contact.transferred_start`);
     a stage that does not converge from it is solved again from the usual start and the
-    run's `cold_restarts` say so. The converged result does not depend on the start."""
+    run's `cold_restarts` say so. The converged result does not depend on the start.
+    `prepared`: the stiffness, ordering and half-solve factor of this run's first system made
+    ahead (`verify.prefetch`; used for the same mesh, else made again with a warning); its
+    worker's timings go to the run's as ``prepared_*``. `on_squeeze` is called once, when the
+    first angle's circular-spline stage starts (`verify.verdict` starts the next level's worker
+    then)."""
     log = Progress("verify")
     timings = log.timings
     t_all = time.perf_counter()
@@ -200,16 +223,22 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     gap = gap_analysis(case.design, case.gap.positions, pair)
 
     with log.step("meshing", "mesh_s"):
-        mesh, mesh_report = build_flexspline_mesh(flexspline_section(case.design),
-                                                  verification_mesh_options(case, wg_angles, mesh_options),
-                                                  name=case.name, cache_dir=cache_dir)
+        mesh, mesh_report = level_mesh(case, mesh_options, cache_dir, wg_angles)
     log.say(f"mesh: {mesh.n_cells:,} P2 elements, {mesh.n_dofs:,} DOF")
     findings += mesh_findings(pair, mesh_report)
     extent, plane_strain = mesh_report.extent.kind, mesh_report.plane_strain
-    model = build_model(pair, mesh, settings, extent, angles[0], plane_strain)
-    with log.step("assembling the stiffness", "assembly_s"):
-        stiffness = model.stiffness()
-    system = _factorize(model, stiffness, settings, log)
+    model = first_model(case, pair, mesh, mesh_report, angles)
+    if prepared is not None and prepared.mesh != mesh_fingerprint(mesh):
+        log.warn("the level made ready in the background has another mesh (the cache's entry changed); "
+                 "making its stiffness and factor again")
+        prepared = None
+    if prepared is None:
+        with log.step("assembling the stiffness", "assembly_s"):
+            stiffness = model.stiffness()
+    else:
+        stiffness = prepared.stiffness
+        timings |= {f"prepared_{k}": v for k, v in prepared.timings_s.items()}
+    system = _factorize(model, stiffness, settings, log, prepared)
     limit = settings.material.yield_strength_mpa
     width_scale = case.design.face_width_mm / mesh_report.width_mm
     states: list[AngleState] = []
@@ -236,6 +265,8 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
 
             def summary_alone(u: np.ndarray = u_alone[:mesh.n_dofs], psi: float = psi) -> StressSummary:
                 return summarize_stress(mesh, recovery.compute(u), limit, pair, psi, extent)
+        if i == 0 and on_squeeze is not None:
+            on_squeeze()
         with log.step(f"stage 2: wave generator and circular spline {label}", "contact_s"):
             full = _squeeze(model, system, alone, carried, mesh_report.width_mm, columns, restarts, findings, psi,
                             label)
@@ -350,8 +381,15 @@ def flexspline_view(result: ContactResult, n_nodes: int) -> ContactResult:
                                contact_load=nodal.ravel(), total_force=nodal.sum(axis=0))
 
 
-def _factorize(model: FEModel, stiffness, settings: VerifySettings, log: Progress) -> fe.LinearSystem:
+def _factorize(model: FEModel, stiffness, settings: VerifySettings, log: Progress,
+               prepared: PreparedLevel | None = None) -> fe.LinearSystem:
     with log.step(f"factorizing {model.mesh.n_dofs:,} DOF ({settings.solver})", "factorization_s"):
+        if prepared is not None:
+            try:
+                return fe.LinearSystem(stiffness, model.constraints, solver=settings.solver,
+                                       prepared=prepared.factor)
+            except fe.FEInputError as err:
+                log.warn(f"the factor made ahead does not fit this run's stiffness ({err}); making it again")
         return fe.LinearSystem(stiffness, model.constraints, solver=settings.solver)
 
 

@@ -38,7 +38,10 @@ unknown keys and out-of-range values raise InputError naming the key. Units: MPa
             level's converged contact carried over to the finer mesh,
             `fe.contact.transferred_start`); the converged result is the same, only the time
             and the robustness differ: with the rounding rows the carried start's point phase
-            ran off on all three seed level meshes tried, the cold start converged on each
+            ran off on all three seed level meshes tried, the cold start converged on each,
+            prefetch_levels (default true): while a mesh level runs, a background process
+            makes the next level's mesh, stiffness, METIS ordering and half-solve factor
+            (verify.prefetch; the same results to round-off); false makes them in turn
 """
 from __future__ import annotations
 
@@ -103,6 +106,7 @@ class VerifyOptions(Section, section="verify"):
     contact_constraint: RowKind = setting(RowKind, RowKind.NODAL)
     rounding_rows: bool = setting(bool, True)
     level_start: LevelStart = setting(LevelStart, LevelStart.COLD)
+    prefetch_levels: bool = setting(bool, True)
     bearing_modulus_mpa_per_mm: float | None = setting(float, optional=True, low=0.0, low_open=True,
                                                        high=1e7)
 

@@ -32,6 +32,7 @@ start, and the level entry lists it (``cold_restarts``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,6 +48,7 @@ from .contact_zone import CONTACT_ZONE, contact_zone_mechanisms
 from .convergence import ConvergenceEstimate, estimate_discretization_error
 from .mechanisms import BULK_MECHANISMS, MechanismValue, bulk_mechanisms
 from .model import CIRCULAR_SPLINE_STAGE
+from .prefetch import LevelPrefetch
 from .run import Verification, run_verification, verification_mesh_options
 from .settings import LevelStart
 
@@ -174,30 +176,37 @@ def _verify_levels(case: Case, levels: int, cache_dir: Path | None, wg_angles: i
     design = case.design
     runs, failed, retried = [], None, {}
     carry = case.settings.level_start is LevelStart.PREVIOUS_LEVEL
-    for level in range(1, levels + 1):
-        previous = runs[-1] if runs and carry else None
-        options = level_mesh_options(verification_mesh_options(case, wg_angles, None), design.module_mm,
-                                     design.face_width_mm, level)
-        try:
+    graded = verification_mesh_options(case, wg_angles, None)
+
+    def options_of(level: int) -> MeshOptions:
+        return level_mesh_options(graded, design.module_mm, design.face_width_mm, level)
+
+    with LevelPrefetch(case, cache_dir, wg_angles, enabled=case.settings.prefetch_levels) as ahead:
+        for level in range(1, levels + 1):
+            previous = runs[-1] if runs and carry else None
+            options = options_of(level)
+            prepared = ahead.take(options)
+            ahead_of = None if level == levels else functools.partial(ahead.start, options_of(level + 1))
             try:
-                runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
-                                             start=previous))
-            except FEContactError as err:
-                retried[level] = str(err)
-                options = _divided(options, design.module_mm, design.face_width_mm, 1.0 / RETRY_SIZE_FACTOR)
-                Progress("verify").warn(f"mesh level {level}: the contact did not converge on its mesh ({err}); "
-                                        f"meshing it again at {options.size_tooth_mm:.4f} mm")
-                runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
-                                             start=previous))
-        except (FEContactError, MeshQualityError) as err:
-            if level == 1 and isinstance(err, FEContactError) and case.settings.rounding_rows:
-                raise RoundingRowsFailed("mesh level 1: the contact with rows on the tip roundings did not "
-                                         f"converge on its two meshes ({err})") from err
-            if level == 1:
-                raise
-            failed = {"level": level, "size_tooth_mm": options.size_tooth_mm, "failed": str(err)}
-            Progress("verify").warn(f"mesh level {level} failed, the verdict uses levels 1-{level - 1}: {err}")
-            break
+                try:
+                    runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
+                                                 start=previous, prepared=prepared, on_squeeze=ahead_of))
+                except FEContactError as err:
+                    retried[level] = str(err)
+                    options = _divided(options, design.module_mm, design.face_width_mm, 1.0 / RETRY_SIZE_FACTOR)
+                    Progress("verify").warn(f"mesh level {level}: the contact did not converge on its mesh ({err}); "
+                                            f"meshing it again at {options.size_tooth_mm:.4f} mm")
+                    runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir,
+                                                 wg_angles=wg_angles, start=previous))
+            except (FEContactError, MeshQualityError) as err:
+                if level == 1 and isinstance(err, FEContactError) and case.settings.rounding_rows:
+                    raise RoundingRowsFailed("mesh level 1: the contact with rows on the tip roundings did not "
+                                             f"converge on its two meshes ({err})") from err
+                if level == 1:
+                    raise
+                failed = {"level": level, "size_tooth_mm": options.size_tooth_mm, "failed": str(err)}
+                Progress("verify").warn(f"mesh level {level} failed, the verdict uses levels 1-{level - 1}: {err}")
+                break
     finest = runs[-1]
     fine_to_coarse = runs[::-1]
     sizes = [r.mesh_report.size_tooth_mm for r in fine_to_coarse]
@@ -207,7 +216,8 @@ def _verify_levels(case: Case, levels: int, cache_dir: Path | None, wg_angles: i
     finest.levels = [{"level": k + 1, "size_tooth_mm": r.mesh_report.size_tooth_mm,
                       "size_rim_mm": r.mesh_report.size_rim_mm, "modelled_width_mm": r.mesh_report.width_mm,
                       "dof": r.mesh.n_dofs, "max_von_mises_mpa": r.summary.max_nodal_mpa,
-                      "total_s": r.timings_s.get("total_s", 0.0)}
+                      "total_s": r.timings_s.get("total_s", 0.0),
+                      "prefetched": "prepared_total_s" in r.timings_s}
                      | {"contact_start": "previous level" if k and carry else "none",
                         "cold_restarts": r.cold_restarts}
                      | ({"retried_after": retried[k + 1]} if k + 1 in retried else {}) for k, r in enumerate(runs)]

@@ -121,6 +121,35 @@ def test_forward_half_solves_give_the_compliance(problem):
 
 
 @pytest.mark.skipif("pardiso" not in fe.available_solvers(), reason="PARDISO (pypardiso) not installed")
+def test_a_prepared_factor_replaces_the_ordering_and_the_half_factor(problem, monkeypatch):
+    """A factor made ahead by prepare_factor (and pickled, as it crosses processes) gives the
+    system made with it the same solutions and half solves as one that makes its own, without
+    ordering or factoring again; one of another matrix is refused."""
+    import pickle
+
+    import fe.solvers
+
+    mesh, K, cons, f = problem
+    own = fe.LinearSystem(K, cons, solver="pardiso")
+    nodes = mesh.tag_nodes("xmax")[:3]
+    L = sp.csc_matrix((np.ones(nodes.size), (3 * nodes + 2, np.arange(nodes.size))), shape=(mesh.n_dofs, nodes.size))
+    u_own, half_own = own.solve(f), own.forward_columns(L).toarray()
+    prepared = pickle.loads(pickle.dumps(fe.prepare_factor(K, cons)))
+    assert set(prepared.timings) == {"reduce", "ordering", "half_factor"}
+
+    def unexpected(*args, **kwargs):
+        raise AssertionError("ordered or factored again")
+
+    monkeypatch.setattr(fe.solvers, "nested_dissection", unexpected)
+    monkeypatch.setattr(fe.solvers, "SparseCholesky", unexpected)
+    system = fe.LinearSystem(K, cons, solver="pardiso", prepared=prepared)
+    assert np.array_equal(system.solve(f), u_own)
+    assert np.array_equal(system.forward_columns(L).toarray(), half_own)
+    with pytest.raises(FEInputError, match="prepared"):
+        fe.LinearSystem(2.0 * K, cons, solver="pardiso", prepared=prepared)
+
+
+@pytest.mark.skipif("pardiso" not in fe.available_solvers(), reason="PARDISO (pypardiso) not installed")
 def test_pardiso_and_the_half_solves_share_one_metis_ordering(problem, monkeypatch):
     """PARDISO factors with the METIS ordering given as its user permutation, and the half
     solves' factor takes the same one: one ordering per system, the same solution as SuperLU's."""

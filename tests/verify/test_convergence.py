@@ -86,7 +86,7 @@ def test_a_level_whose_contact_fails_is_meshed_once_more(monkeypatch):
 
     calls = []
 
-    def failing(case, mesh_options, cache_dir, wg_angles, start):
+    def failing(case, mesh_options, cache_dir, wg_angles, start, **_):
         calls.append((mesh_options, case.settings.rounding_rows))
         raise FEContactError("contact not converged after 50 iterations")
 

@@ -202,6 +202,8 @@ def test_passing_case_exits_0(tmp_path, seed_cache):
     assert len(ran) == 3 or ("failed" in levels[-1] and len(ran) == len(levels) - 1)
     assert report["model"]["dof"] == ran[-1]["dof"] >= ran[0]["dof"]
     assert [lv["contact_start"] for lv in ran] == ["none"] * len(ran)          # level_start = "cold", the default
+    # the finer levels were made ready in the background (verify.prefetch), unless meshed again
+    assert [lv["prefetched"] for lv in ran] == [k > 0 and "retried_after" not in lv for k, lv in enumerate(ran)]
     assert all(c["has_error_bar"] == (len(ran) > 1) for c in report["stress_checks"])
     assert (folder / "convergence.png").exists() and "Verdict per mechanism" in (folder / "report.md").read_text()
 
