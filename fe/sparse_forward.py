@@ -173,8 +173,8 @@ def nested_dissection(A: sp.csr_matrix) -> np.ndarray:
 
 def matrix_fingerprint(A: sp.spmatrix) -> tuple[int, int, float, float]:
     """(n, nnz, sum of the values, sum of the values weighted by their column + 1) of a sparse
-    matrix in canonical CSR form: tells whether a factor was made from this matrix (the same
-    matrix assembled in another process gives the same numbers, bit for bit)."""
+    matrix in canonical CSR form: tells whether a factor was made from this matrix (assembled
+    again, in another process with the same thread counts, it gives the same numbers)."""
     A = sp.csr_matrix(A)
     if not A.has_canonical_format:
         A = A.copy()

@@ -135,9 +135,9 @@ def _nnls_active(c: np.ndarray, q: np.ndarray, tol_w: float, guess: np.ndarray |
     W starts as the guess and the rows with q_i < 0; the NNLS on W satisfies the conditions on
     W (lam_W >= 0, w_W >= 0, complementary), and a row outside W with lam_i = 0 satisfies them
     when w_i = q_i + C_iW lam_W >= -tol_w. The rows that do not are added to W and the NNLS is
-    repeated until none is left: then lam is the LCP's solution, at the cost of NNLS on W instead of on all rows (on
-    the seed gear's 2169 candidate rows, when the circular spline's points join: W 350 -> 1270
-    rows, 1.2 s instead of 2.3 s, the same contact set).
+    repeated until none is left: then lam is the LCP's solution, at the cost of NNLS on W
+    instead of on all rows (the seed gear's 2169 candidate rows when the circular spline's
+    points join: W 350 -> 1270 rows, 0.75 s instead of 2.3 s, the same contact set).
     """
     work = q < 0.0 if guess is None else guess | (q < 0.0)
     while True:
