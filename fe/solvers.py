@@ -304,10 +304,13 @@ def _check_rigid_modes(constraints: ConstraintSet, points: np.ndarray) -> None:
 class PreparedFactor:
     """The METIS ordering of a system's reduced stiffness K_r and its sparse half solves' factor,
     made ahead of the `LinearSystem` (e.g. in another process, `prepare_factor`), which then
-    skips both. ``timings`` (s): "reduce", "ordering", "half_factor" as they were spent."""
+    skips both; ``fingerprint`` is K_r's `fe.sparse_forward.matrix_fingerprint` (the system
+    checks it against its own). ``timings`` (s): "reduce", "ordering", "half_factor" as they were
+    spent."""
 
     ordering: np.ndarray
     half_factor: SparseCholesky
+    fingerprint: tuple[int, int, float, float]
     timings: dict[str, float] = field(default_factory=dict)
 
 
@@ -322,7 +325,7 @@ def prepare_factor(K: sp.spmatrix, constraints: Constraints | ConstraintSet) -> 
         Kr = built.reduce_matrix(sp.csr_matrix(K))
     with progress.step(f"METIS ordering of {Kr.shape[0]:,} unknowns", "ordering"):
         ordering = nested_dissection(Kr)
-    return PreparedFactor(ordering, SparseCholesky(Kr, progress, ordering), timings)
+    return PreparedFactor(ordering, SparseCholesky(Kr, progress, ordering), matrix_fingerprint(Kr), timings)
 
 
 class LinearSystem:
@@ -428,7 +431,7 @@ class LinearSystem:
         self._ordering: np.ndarray | None = None
         self._half_factor: SparseCholesky | None = None
         if prepared is not None:
-            if prepared.half_factor.fingerprint != matrix_fingerprint(Kr):
+            if prepared.fingerprint != matrix_fingerprint(Kr):
                 raise FEInputError("prepared", "a factor of another matrix", "one made by prepare_factor "
                                    "from this system's K and constraints")
             self._ordering, self._half_factor = prepared.ordering, prepared.half_factor

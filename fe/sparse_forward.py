@@ -197,8 +197,6 @@ class SparseCholesky:
         Nonzeros of L.
     memory_bytes : float
         Memory of L's arrays (values and row indices).
-    fingerprint : tuple
-        `matrix_fingerprint` of A.
     """
 
     def __init__(self, A: sp.spmatrix, progress: Progress, order: np.ndarray | None = None) -> None:
@@ -206,7 +204,6 @@ class SparseCholesky:
 
         A = sp.csr_matrix(A)
         self.n = A.shape[0]
-        self.fingerprint = matrix_fingerprint(A)
         if order is None:
             with progress.step(f"METIS ordering of {self.n:,} unknowns for the sparse half solves", "half_factor"):
                 order = nested_dissection(A)
