@@ -21,6 +21,7 @@ from .elements import TET_NODES, tet_shape
 from .errors import FEInputError, FESolverError
 from .mesh import TetMesh
 from .quadrature import tet_rule
+from .stress_kernel import element_pass
 
 VOIGT_COMPONENTS = ("xx", "yy", "zz", "xy", "yz", "xz")
 """The order of the six components of a symmetric tensor in `to_voigt`: VTK's (and
@@ -127,17 +128,15 @@ class StressResult:
                 "principal_max": self.element_max_principal}
 
 
-def l2_projection(mesh: TetMesh, xq: np.ndarray, values: np.ndarray, weights: np.ndarray,
-                  mass: sp.spmatrix, rtol: float = 1e-12) -> np.ndarray:
-    """Continuous nodal field (n, c) minimising the L2 distance to values (m, q, c).
+def l2_projection(mesh: TetMesh, rhs_e: np.ndarray, mass: sp.spmatrix, rtol: float = 1e-12) -> np.ndarray:
+    """Continuous nodal field (n, c) minimising the L2 distance to a field of the elements.
 
-    ``xq`` are the reference quadrature points (q, 3) and ``weights`` (m, q) = w det J their
-    weights; ``mass`` is the consistent mass matrix of the same rule, M_ab = sum_q weights
-    N_a N_b (mm^3, `fe.assembly.mass_from_weights`).
+    ``rhs_e`` (m, nn, c) are the elements' shares of the right-hand side, b_ac = int N_a
+    sigma_c dV (`fe.stress_kernel.element_pass`), and ``mass`` the consistent mass matrix of the
+    same quadrature rule, M_ab = sum_q w_q det J N_a N_b (mm^3, `fe.assembly.mass_from_weights`):
+    M s = b, solved by `_block_pcg`.
     """
-    n, _ = tet_shape(xq, mesh.order)
-    rhs_e = np.matmul(n.T, weights[:, :, None] * values)  # (m, nn, c)
-    ncomp = values.shape[-1]
+    ncomp = rhs_e.shape[-1]
     rhs = np.zeros((mesh.n_nodes, ncomp))
     np.add.at(rhs, mesh.cells.ravel(), rhs_e.reshape(-1, ncomp))
     return _block_pcg(mass, rhs, rtol)
@@ -197,25 +196,26 @@ class StressRecovery:
         self.xi, w = tet_rule(degree)
         self.grads, det = element_gradients(mesh, self.xi)
         self.node_grads, _ = element_gradients(mesh, TET_NODES[: mesh.cells.shape[1]])
-        nq, _ = tet_shape(self.xi, mesh.order)
-        self.points = np.einsum("qa,eai->eqi", nq, mesh.points[mesh.cells])
+        self.shape, _ = tet_shape(self.xi, mesh.order)
+        self.cells = np.ascontiguousarray(mesh.cells, dtype=np.int64)
+        self.points = np.einsum("qa,eai->eqi", self.shape, mesh.points[mesh.cells])
         self.weights = det * w
         self.mass = mass_from_weights(mesh, self.xi, self.weights)
 
     def compute(self, u: np.ndarray) -> StressResult:
         """Stress at quadrature points, element means/maxima and the L2-recovered nodal
-        stress of the displacement u ((n_dofs,) or (n_nodes, 3), mm)."""
-        ue = _check_u(self.mesh, u)[self.mesh.cells]                  # (m, nn, 3)
-        sig = self.material.stress(_strain(ue, self.grads))
-        wdet = self.weights
-        mean = np.einsum("eq,eqij->eij", wdet, sig) / wdet.sum(axis=1)[:, None, None]
-        sig_nodes = self.material.stress(_strain(ue, self.node_grads))
-        vm_max = np.maximum(von_mises(sig).max(axis=1), von_mises(sig_nodes).max(axis=1))
-        p_max = principal_stresses(sig_nodes)[..., 0].max(axis=1)
-        nodal = from_voigt(l2_projection(self.mesh, self.xi, to_voigt(sig), wdet, self.mass))
-        return StressResult(quadrature_points=self.points, quadrature_stress=sig, element_mean=mean,
-                            element_node_stress=sig_nodes, element_max_von_mises=vm_max,
-                            element_max_principal=p_max, nodal=nodal)
+        stress of the displacement u ((n_dofs,) or (n_nodes, 3), mm): the element pass in
+        one kernel (`fe.stress_kernel.element_pass`), then the projection."""
+        mesh, (m, nq, nn) = self.mesh, self.grads.shape[:3]
+        sig_q, sig_nodes, mean = np.empty((m, nq, 3, 3)), np.empty((m, nn, 3, 3)), np.empty((m, 3, 3))
+        rhs_e, vm_max, p_max = np.empty((m, nn, 6)), np.empty(m), np.empty(m)
+        element_pass(np.ascontiguousarray(_check_u(mesh, u)), self.cells, self.grads, self.node_grads,
+                     self.weights, self.shape, self.material.lame_lambda, self.material.shear_modulus,
+                     sig_q, mean, sig_nodes, vm_max, p_max, rhs_e)
+        nodal = from_voigt(l2_projection(mesh, rhs_e, self.mass))
+        return StressResult(quadrature_points=self.points, quadrature_stress=sig_q,
+                            element_mean=mean, element_node_stress=sig_nodes,
+                            element_max_von_mises=vm_max, element_max_principal=p_max, nodal=nodal)
 
 
 def compute_stress(mesh: TetMesh, material: Material, u: np.ndarray,

@@ -187,6 +187,9 @@ def _verify_levels(case: Case, levels: int, cache_dir: Path | None, wg_angles: i
             options = options_of(level)
             prepared = ahead.take(options)
             ahead_of = None if level == levels else functools.partial(ahead.start, options_of(level + 1))
+            if prepared is not None and ahead_of is not None:
+                ahead_of()          # a level made ready ahead has a short start: the next one begins now
+                ahead_of = None
             try:
                 try:
                     runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
