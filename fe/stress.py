@@ -2,7 +2,8 @@
 
 Strain eps = (grad u + grad u^T) / 2 and stress sigma = lam tr(eps) I + 2 mu eps (MPa) are
 evaluated per element at the quadrature points and at the element's own nodes (for P2 on
-straight elements sigma is linear, so its extremes sit at the corners).
+straight elements sigma is linear, so its extremes sit at the corners), with the element
+maxima, means and the projection's right-hand side, in one numba kernel (`fe.stress_kernel`).
 
 Nodal recovery is the global L2 projection onto the continuous space of the mesh (P1 or P2):
 M s = int N sigma dV with the consistent scalar mass matrix M, solved by Jacobi-preconditioned

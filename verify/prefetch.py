@@ -3,12 +3,16 @@
 A level's run keeps about 1.2 of the machine's 2 cores busy (the seed's cached level 1: 58.6 s
 of CPU in 48.8 s): its contact iteration is mostly single-threaded Python between PARDISO's
 two-thread solves. What the next level needs before its contact starts, and what does not
-depend on this level's results, is made meanwhile, from the start of the level's
-circular-spline stage on (`verify.run.run_verification`'s ``on_squeeze``; started with the level,
-the worker slowed its wave-generator stage, whose factorization and first compliance columns
-compete for the same memory, by up to 10 s), by one worker process (``python -m
-verify.prefetch JOB``, with the run's thread settings, pytetwild on one thread): its mesh (pytetwild,
-written to the mesh cache, where the level's own meshing then finds it), its stiffness, and
+depend on this level's results, is made meanwhile by one worker process (``python -m
+verify.prefetch JOB``, with the run's thread settings, pytetwild on one thread). It starts with
+the circular-spline stage of a level that makes its own half-solve factor (`verify.run.
+run_verification`'s ``on_squeeze``; started with such a level, the worker slowed its
+wave-generator stage, whose factorization and first compliance columns compete for the same
+memory, by up to 10 s), and with a level that was itself made ready ahead, whose start is short
+(the seed's level 3 then waited 4.2 / 5.6 s for its worker instead of 6.4 / 7.4 s, and level 2's
+wave-generator stage took 0.3 s longer; alternating runs on the same meshes). It makes its
+mesh (pytetwild, written to the mesh cache, where the level's own meshing then finds it), its
+stiffness, and
 the METIS ordering of its reduced stiffness with the CHOLMOD factor of its sparse half solves
 (`fe.prepare_factor`; single-threaded, 4-12 s a seed level). The level's run then skips the
 four and makes only its PARDISO factor itself (a PARDISO handle does not cross processes). The

@@ -211,7 +211,7 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     ahead (`verify.prefetch`; used for the same mesh, else made again with a warning); its
     worker's timings go to the run's as ``prepared_*``. `on_squeeze` is called once, when the
     first angle's circular-spline stage starts (`verify.verdict` starts the next level's worker
-    then)."""
+    then, unless it started it with this level, `verify.prefetch`)."""
     log = Progress("verify")
     timings = log.timings
     t_all = time.perf_counter()

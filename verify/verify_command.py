@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.progress import Progress
 from fe.io import write_pvd, write_vtu
 from fe.stress import VOIGT_COMPONENTS, to_voigt
 from gear.errors import InputError
@@ -188,10 +189,12 @@ def run_verify(args: argparse.Namespace) -> int:
     case = read_case(args.case)
     check_verification_input(case, args)
     v = verify_with_levels(case, args.levels, cache_dir=cache_dir_of(args), wg_angles=args.wg_angles)
-    report = report_dict(v)
+    log = Progress("verify")
+    with log.step("report (with the wave generator's stresses alone)"):
+        report = report_dict(v)
     if args.refine:
         report["refinement"] = _refinement(case, v, args)
-    with ResultFolder(args.out, case.name) as folder:
+    with ResultFolder(args.out, case.name) as folder, log.step("writing the results (VTU, JSON, Markdown, plots)"):
         write_outputs(folder, v, report)
     if not args.quiet:
         for f in v.findings:
