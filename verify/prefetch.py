@@ -23,7 +23,8 @@ by the alignment of its blocks; tests/verify/test_prefetch.py). The run's result
 those of a run without the worker to round-off (the seed: governing 5318.900006 against
 5318.900003 MPa, its error 69.344 against 69.349 MPa).
 
-The worker's result is a pickle in a private temporary folder. A run takes it only for the
+The worker's result is a pickle in a private temporary folder, its arrays' data in files beside
+it that the run maps into memory instead of reading (`_read_result`). A run takes it only for the
 mesh options the worker was given and for the mesh it has itself (the same nodes and elements
 to every bit), and `fe.LinearSystem` only if the factor was made from the run's reduced
 stiffness (its fingerprint); otherwise (a worker that failed, a level meshed again at other
@@ -33,6 +34,7 @@ nothing to hand over (the run would mesh again), so no worker is started.
 from __future__ import annotations
 
 import hashlib
+import mmap
 import os
 import pickle
 import shutil
@@ -155,10 +157,9 @@ class LevelPrefetch:
                 tail = (job / "worker.log").read_text(errors="replace").strip().splitlines()[-1:]
                 raise RuntimeError(f"exit code {code}{': ' + tail[0] if tail else ''}")
             t = time.perf_counter()
-            with open(job / "result.pkl", "rb") as f:
-                prepared: PreparedLevel = pickle.load(f)
+            prepared: PreparedLevel = _read_result(job)
             loaded = time.perf_counter() - t
-        except (OSError, RuntimeError, pickle.UnpicklingError, EOFError) as err:
+        except (OSError, RuntimeError, ValueError, pickle.UnpicklingError, EOFError) as err:
             self._log.warn(f"the level made ready in the background is not usable ({err}); the level makes "
                            "its own mesh, ordering and half-solve factor")
             return None
@@ -196,11 +197,33 @@ def _work(job: Path) -> None:
     set_tetwild_threads(1)
     with open(job / "job.pkl", "rb") as f:
         case, mesh_options, cache_dir, wg_angles = pickle.load(f)
-    prepared = prepare_level(case, mesh_options, cache_dir, wg_angles)
-    part = job / "result.pkl.part"
-    with open(part, "wb") as f:
-        pickle.dump(prepared, f, protocol=pickle.HIGHEST_PROTOCOL)
-    part.rename(job / "result.pkl")
+    _write_result(job, prepare_level(case, mesh_options, cache_dir, wg_angles))
+
+
+def _write_result(job: Path, prepared: PreparedLevel) -> None:
+    """result.pkl with the arrays' data out of band (pickle protocol 5), each in a file
+    buffer-<k>.bin beside it, so that `_read_result` maps them instead of copying (written under
+    other names, then renamed: result.pkl last)."""
+    buffers: list[pickle.PickleBuffer] = []
+    head = pickle.dumps(prepared, protocol=5, buffer_callback=buffers.append)
+    for k, buffer in enumerate(buffers):
+        part = job / f"buffer-{k}.bin.part"
+        part.write_bytes(buffer.raw())
+        part.rename(job / f"buffer-{k}.bin")
+    (job / "result.pkl.part").write_bytes(head)
+    (job / "result.pkl.part").rename(job / "result.pkl")
+
+
+def _read_result(job: Path) -> PreparedLevel:
+    """The worker's `PreparedLevel`, its arrays on private copy-on-write maps of the buffer files
+    (no copy of the 1 GB of a seed level; unpickling copies took 0.6-1.8 s a level; the maps
+    outlive the files, which the caller removes)."""
+    buffers = []
+    for path in sorted(job.glob("buffer-*.bin"), key=lambda p: int(p.stem.split("-")[1])):
+        with open(path, "rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            buffers.append(mmap.mmap(f.fileno(), size, access=mmap.ACCESS_COPY) if size else b"")
+    return pickle.loads((job / "result.pkl").read_bytes(), buffers=buffers)
 
 
 if __name__ == "__main__":
