@@ -42,6 +42,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -72,6 +73,10 @@ def mesh_fingerprint(mesh: fe.TetMesh) -> str:
     return hashlib.blake2b(mesh.points.tobytes() + mesh.cells.tobytes(), digest_size=16).hexdigest()
 
 
+#: The file a worker makes in its job folder once its mesh is in the cache.
+MESH_READY = "mesh.ready"
+
+
 @dataclass(frozen=True)
 class PreparedLevel:
     """A level made ready ahead: its mesh options (as given to `verify.run.run_verification`),
@@ -86,14 +91,18 @@ class PreparedLevel:
     timings_s: dict[str, float]
 
 
-def prepare_level(case: Case, mesh_options: MeshOptions, cache_dir: Path, wg_angles: int) -> PreparedLevel:
+def prepare_level(case: Case, mesh_options: MeshOptions, cache_dir: Path, wg_angles: int,
+                  on_mesh: Callable[[], None] | None = None) -> PreparedLevel:
     """The mesh (into the cache), stiffness, ordering and half-solve factor that
-    ``run_verification(case, mesh_options, cache_dir, wg_angles)`` starts with."""
+    ``run_verification(case, mesh_options, cache_dir, wg_angles)`` starts with; `on_mesh` is
+    called once the mesh is in the cache."""
     from .run import first_model, level_mesh, wave_generator_angles_rad
 
     t0 = time.perf_counter()
     mesh, report = level_mesh(case, mesh_options, cache_dir, wg_angles)
     timings = {"mesh_s": time.perf_counter() - t0}
+    if on_mesh is not None:
+        on_mesh()
     model = first_model(case, MeshingPair.from_design(case.design), mesh, report,
                         wave_generator_angles_rad(case.design.teeth_flexspline, wg_angles))
     t = time.perf_counter()
@@ -124,8 +133,9 @@ class LevelPrefetch:
         self.close()
 
     def start(self, mesh_options: MeshOptions) -> None:
-        """Start making the level with `mesh_options` ready (after any earlier job was taken)."""
-        if not self.enabled:
+        """Start making the level with `mesh_options` ready (after any earlier job was taken;
+        nothing to do when its job runs already)."""
+        if not self.enabled or (self._job is not None and self._job[0] == mesh_options):
             return
         self._stop()
         if self._folder is None:
@@ -141,6 +151,24 @@ class LevelPrefetch:
             process = subprocess.Popen([sys.executable, "-m", "verify.prefetch", str(job)], env=env,
                                        stdout=subprocess.DEVNULL, stderr=log)
         self._job = (mesh_options, process, job)
+
+    def handover(self, mesh_options: MeshOptions, following: MeshOptions | None) -> Handover:
+        """The level with `mesh_options` as its run receives it (`Handover`); once taken, the
+        worker for `following` (the next level, if any) starts."""
+        return Handover(self, mesh_options, following)
+
+    def wait_for_mesh(self, mesh_options: MeshOptions) -> None:
+        """Wait until the worker for `mesh_options` has put its mesh into the cache (or ended);
+        at once when no worker was started for them."""
+        if self._job is None or self._job[0] != mesh_options:
+            return
+        _, process, job = self._job
+        while not (job / MESH_READY).exists() and process.poll() is None:
+            time.sleep(0.02)
+
+    def finished(self, mesh_options: MeshOptions) -> bool:
+        """Whether the worker for `mesh_options` has ended (and not been taken yet)."""
+        return self._job is not None and self._job[0] == mesh_options and self._job[1].poll() is not None
 
     def take(self, mesh_options: MeshOptions) -> PreparedLevel | None:
         """The level made ready for `mesh_options` (waiting for the worker), or None when no
@@ -188,6 +216,33 @@ class LevelPrefetch:
             self._folder = None
 
 
+class Handover:
+    """A level for `verify.run.run_verification` that a worker may be making ready: the run waits
+    for the worker's mesh (`wait_for_mesh`, before it meshes the level itself, which then reads
+    the cache), makes what needs only the mesh, then takes the rest (`take`, waiting for the
+    worker), so that a level whose worker is still busy (the seed's level 3: 2-4 s) sets up its
+    model and stress recovery (1-2 s) meanwhile. Once a level made ready ahead is taken, the next
+    level's worker starts (its start is short: module docstring); a worker that has finished by
+    `wait_for_mesh` is taken then, so that the next one starts at once."""
+
+    def __init__(self, prefetch: LevelPrefetch, mesh_options: MeshOptions, following: MeshOptions | None) -> None:
+        self.prefetch, self.mesh_options, self.following = prefetch, mesh_options, following
+        self._taken: tuple[PreparedLevel | None] | None = None
+
+    def wait_for_mesh(self) -> None:
+        self.prefetch.wait_for_mesh(self.mesh_options)
+        if self.prefetch.finished(self.mesh_options):
+            self.take()
+
+    def take(self) -> PreparedLevel | None:
+        if self._taken is None:
+            made = self.prefetch.take(self.mesh_options)
+            if made is not None and self.following is not None:
+                self.prefetch.start(self.following)
+            self._taken = (made,)
+        return self._taken[0]
+
+
 def _work(job: Path) -> None:
     """The worker: job.pkl -> result.pkl (written under another name, then renamed); pytetwild
     on one thread (`mesh.tetwild.set_tetwild_threads`), at the lowest priority (`_lowest_priority`)."""
@@ -197,7 +252,8 @@ def _work(job: Path) -> None:
     set_tetwild_threads(1)
     with open(job / "job.pkl", "rb") as f:
         case, mesh_options, cache_dir, wg_angles = pickle.load(f)
-    _write_result(job, prepare_level(case, mesh_options, cache_dir, wg_angles))
+    _write_result(job, prepare_level(case, mesh_options, cache_dir, wg_angles,
+                                     on_mesh=lambda: (job / MESH_READY).touch()))
 
 
 def _write_result(job: Path, prepared: PreparedLevel) -> None:

@@ -50,7 +50,7 @@ from .teeth import ToothRow, compare_teeth
 from .tip_indentation import ROW_SPACING_MM, tip_indentation_mm
 
 if TYPE_CHECKING:
-    from .prefetch import PreparedLevel
+    from .prefetch import Handover, PreparedLevel
     from .verdict import StressCheck
 
 
@@ -198,7 +198,7 @@ def first_model(case: Case, pair: MeshingPair, mesh: fe.TetMesh, mesh_report: Me
 
 def run_verification(case: Case, mesh_options: MeshOptions | None = None,
                      cache_dir: Path | None = None, wg_angles: int = 1,
-                     start: Verification | None = None, prepared: PreparedLevel | None = None,
+                     start: Verification | None = None, prepared: Handover | None = None,
                      on_squeeze: Callable[[], None] | None = None) -> Verification:
     """Verify one design candidate at `wg_angles` wave-generator angles over one flexspline
     pitch (1: angle 0 on the case's extent, quarter by default; more: a half ring).
@@ -207,9 +207,10 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     converged contact at each angle starts this run's stages (`fe.contact.transferred_start`);
     a stage that does not converge from it is solved again from the usual start and the
     run's `cold_restarts` say so. The converged result does not depend on the start.
-    `prepared`: the stiffness, ordering and half-solve factor of this run's first system made
-    ahead (`verify.prefetch`; used for the same mesh, else made again with a warning); its
-    worker's timings go to the run's as ``prepared_*``. `on_squeeze` is called once, when the
+    `prepared`: the stiffness, ordering and half-solve factor of this run's first system as a
+    worker may be making them ahead (`verify.prefetch.Handover`: the run waits for its mesh before
+    meshing, and takes the rest once its model and stress recovery are set up; used for the same
+    mesh, else made again with a warning); the worker's timings go to the run's as ``prepared_*``. `on_squeeze` is called once, when the
     first angle's circular-spline stage starts (`verify.verdict` starts the next level's worker
     then, unless it started it with this level, `verify.prefetch`)."""
     log = Progress("verify")
@@ -222,30 +223,33 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     angles = wave_generator_angles_rad(case.design.teeth_flexspline, wg_angles)
     gap = gap_analysis(case.design, case.gap.positions, pair)
 
+    if prepared is not None:
+        prepared.wait_for_mesh()
     with log.step("meshing", "mesh_s"):
         mesh, mesh_report = level_mesh(case, mesh_options, cache_dir, wg_angles)
     log.say(f"mesh: {mesh.n_cells:,} P2 elements, {mesh.n_dofs:,} DOF")
     findings += mesh_findings(pair, mesh_report)
     extent, plane_strain = mesh_report.extent.kind, mesh_report.plane_strain
     model = first_model(case, pair, mesh, mesh_report, angles)
-    if prepared is not None and prepared.mesh != mesh_fingerprint(mesh):
+    recovery = fe.StressRecovery(mesh, model.material)
+    made = None if prepared is None else prepared.take()
+    if made is not None and made.mesh != mesh_fingerprint(mesh):
         log.warn("the level made ready in the background has another mesh (the cache's entry changed); "
                  "making its stiffness and factor again")
-        prepared = None
-    if prepared is None:
+        made = None
+    if made is None:
         with log.step("assembling the stiffness", "assembly_s"):
             stiffness = model.stiffness()
     else:
-        stiffness = prepared.stiffness
-        timings |= {f"prepared_{k}": v for k, v in prepared.timings_s.items()}
-    system = _factorize(model, stiffness, settings, log, prepared)
+        stiffness = made.stiffness
+        timings |= {f"prepared_{k}": v for k, v in made.timings_s.items()}
+    system = _factorize(model, stiffness, settings, log, made)
     limit = settings.material.yield_strength_mpa
     width_scale = case.design.face_width_mm / mesh_report.width_mm
     states: list[AngleState] = []
     starts: list[ContactStart] = []
     restarts: list[str] = []
     alone = None
-    recovery = fe.StressRecovery(mesh, model.material)
     for key in ("wave_generator_solve_s", "contact_s", "stress_s"):
         timings[key] = 0.0
     for i, psi in enumerate(angles):

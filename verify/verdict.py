@@ -185,15 +185,13 @@ def _verify_levels(case: Case, levels: int, cache_dir: Path | None, wg_angles: i
         for level in range(1, levels + 1):
             previous = runs[-1] if runs and carry else None
             options = options_of(level)
-            prepared = ahead.take(options)
-            ahead_of = None if level == levels else functools.partial(ahead.start, options_of(level + 1))
-            if prepared is not None and ahead_of is not None:
-                ahead_of()          # a level made ready ahead has a short start: the next one begins now
-                ahead_of = None
+            following = None if level == levels else options_of(level + 1)
+            handover = ahead.handover(options, following)
+            ahead_of = None if following is None else functools.partial(ahead.start, following)
             try:
                 try:
                     runs.append(run_verification(case, mesh_options=options, cache_dir=cache_dir, wg_angles=wg_angles,
-                                                 start=previous, prepared=prepared, on_squeeze=ahead_of))
+                                                 start=previous, prepared=handover, on_squeeze=ahead_of))
                 except FEContactError as err:
                     retried[level] = str(err)
                     options = _divided(options, design.module_mm, design.face_width_mm, 1.0 / RETRY_SIZE_FACTOR)

@@ -6,7 +6,7 @@ import numpy as np
 import fe
 from gear.gap import MeshingPair
 from verify.case import read_case
-from verify.prefetch import LevelPrefetch, mesh_fingerprint
+from verify.prefetch import MESH_READY, LevelPrefetch, mesh_fingerprint
 from verify.run import first_model, level_mesh, verification_mesh_options, wave_generator_angles_rad
 from verify.verdict import level_mesh_options
 
@@ -22,7 +22,8 @@ def _small_prescribed(tmp_path):
 def test_the_worker_makes_what_the_run_would_make(tmp_path, seed_cache):
     """The worker process meshes into the cache and makes the stiffness and METIS ordering that
     the run's own process makes from the mesh it then finds there, to every bit, and the same
-    half-solve factor to round-off; it hands them only to the options it was started for."""
+    half-solve factor to round-off; it hands them only to the options it was started for, after
+    its mesh is in the cache, and the next level's worker starts once a level is taken."""
     seed_cache(tmp_path)
     case = _small_prescribed(tmp_path)
     design = case.design
@@ -31,8 +32,18 @@ def test_the_worker_makes_what_the_run_would_make(tmp_path, seed_cache):
     cache = tmp_path / ".cache"
     with LevelPrefetch(case, cache, 1) as ahead:
         ahead.start(options)
+        worker = ahead._job[1].pid
+        ahead.start(options)                      # its job runs already: not started again
+        assert ahead._job[1].pid == worker
         assert ahead.take(finer) is None
-        prepared = ahead.take(options)
+        handover = ahead.handover(options, finer)
+        job = ahead._job[2]
+        handover.wait_for_mesh()
+        # its mesh is in the cache: the worker is past it, or it ended and was taken at once
+        assert (job / MESH_READY).exists() if ahead._job[0] == options else not job.exists()
+        prepared = handover.take()
+        assert handover.take() is prepared                           # taken once
+        assert ahead._job is not None and ahead._job[0] == finer     # the next level's worker runs
     assert prepared is not None and prepared.mesh_options == options
     assert prepared.timings_s["half_factor"] > 0.0 and prepared.timings_s["wait_s"] >= 0.0
     mesh, report = level_mesh(case, options, cache, 1)
