@@ -90,25 +90,36 @@ def element_gradients(mesh: TetMesh, xi: np.ndarray) -> tuple[np.ndarray, np.nda
     return grads, det
 
 
+@numba.njit(cache=True, inline="always")
+def nodal_gradient(values: np.ndarray, cell: np.ndarray, grads: np.ndarray) -> tuple[float, ...]:
+    """The nine entries, row by row, of sum_a v_a (x) g_a: the gradient d v_i / d y_k of a nodal
+    vector field v (n, 3) over an element with nodes `cell` (nn,), from its shape functions'
+    gradients g (nn, 3) with respect to y (the Jacobian dx/dxi for v = x and g = dN/dxi; the
+    displacement gradient for v = u and g = dN/dx)."""
+    h00 = h01 = h02 = h10 = h11 = h12 = h20 = h21 = h22 = 0.0
+    for a in range(grads.shape[0]):
+        n = cell[a]
+        v0, v1, v2 = values[n, 0], values[n, 1], values[n, 2]
+        g0, g1, g2 = grads[a, 0], grads[a, 1], grads[a, 2]
+        h00 += v0 * g0
+        h01 += v0 * g1
+        h02 += v0 * g2
+        h10 += v1 * g0
+        h11 += v1 * g1
+        h12 += v1 * g2
+        h20 += v2 * g0
+        h21 += v2 * g1
+        h22 += v2 * g2
+    return h00, h01, h02, h10, h11, h12, h20, h21, h22
+
+
 @numba.njit(parallel=True, cache=True)
 def _gradients(points: np.ndarray, cells: np.ndarray, dref: np.ndarray, grads: np.ndarray, det: np.ndarray) -> None:
     """G (m, q, nn, 3) and det J (m, q) into `grads` and `det` (`element_gradients`)."""
     nq, nn = dref.shape[0], dref.shape[1]
     for e in numba.prange(cells.shape[0]):
         for q in range(nq):
-            j00 = j01 = j02 = j10 = j11 = j12 = j20 = j21 = j22 = 0.0
-            for a in range(nn):
-                x0, x1, x2 = points[cells[e, a], 0], points[cells[e, a], 1], points[cells[e, a], 2]
-                d0, d1, d2 = dref[q, a, 0], dref[q, a, 1], dref[q, a, 2]
-                j00 += x0 * d0
-                j01 += x0 * d1
-                j02 += x0 * d2
-                j10 += x1 * d0
-                j11 += x1 * d1
-                j12 += x1 * d2
-                j20 += x2 * d0
-                j21 += x2 * d1
-                j22 += x2 * d2
+            j00, j01, j02, j10, j11, j12, j20, j21, j22 = nodal_gradient(points, cells[e], dref[q])
             c00, c01, c02 = j11 * j22 - j12 * j21, j12 * j20 - j10 * j22, j10 * j21 - j11 * j20
             c10, c11, c12 = j02 * j21 - j01 * j22, j00 * j22 - j02 * j20, j01 * j20 - j00 * j21
             c20, c21, c22 = j01 * j12 - j02 * j11, j02 * j10 - j00 * j12, j00 * j11 - j01 * j10

@@ -25,26 +25,15 @@ import math
 import numba
 import numpy as np
 
+from .assembly import nodal_gradient
+
 __all__ = ["element_pass", "largest_eigenvalue"]
 
 @numba.njit(cache=True, inline="always")
 def _point_stress(u: np.ndarray, cell: np.ndarray, grad: np.ndarray, lam: float, mu: float,
                   out: np.ndarray) -> None:
     """sigma (6,) in VTK's order at one point of an element: gradients grad (nn, 3)."""
-    h00 = h01 = h02 = h10 = h11 = h12 = h20 = h21 = h22 = 0.0
-    for a in range(grad.shape[0]):
-        n = cell[a]
-        u0, u1, u2 = u[n, 0], u[n, 1], u[n, 2]
-        g0, g1, g2 = grad[a, 0], grad[a, 1], grad[a, 2]
-        h00 += u0 * g0
-        h01 += u0 * g1
-        h02 += u0 * g2
-        h10 += u1 * g0
-        h11 += u1 * g1
-        h12 += u1 * g2
-        h20 += u2 * g0
-        h21 += u2 * g1
-        h22 += u2 * g2
+    h00, h01, h02, h10, h11, h12, h20, h21, h22 = nodal_gradient(u, cell, grad)
     volumetric = lam * (h00 + h11 + h22)
     out[0] = volumetric + 2.0 * mu * h00
     out[1] = volumetric + 2.0 * mu * h11
