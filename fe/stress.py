@@ -18,8 +18,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .assembly import Material, element_gradients, mass_from_weights
+from .block_cg import block_pcg
 from .elements import TET_NODES, tet_shape
-from .errors import FEInputError, FESolverError
+from .errors import FEInputError
 from .mesh import TetMesh
 from .quadrature import tet_rule
 from .stress_kernel import element_pass
@@ -135,40 +136,12 @@ def l2_projection(mesh: TetMesh, rhs_e: np.ndarray, mass: sp.spmatrix, rtol: flo
     ``rhs_e`` (m, nn, c) are the elements' shares of the right-hand side, b_ac = int N_a
     sigma_c dV (`fe.stress_kernel.element_pass`), and ``mass`` the consistent mass matrix of the
     same quadrature rule, M_ab = sum_q w_q det J N_a N_b (mm^3, `fe.assembly.mass_from_weights`):
-    M s = b, solved by `_block_pcg`.
+    M s = b, solved by `fe.block_cg.block_pcg`.
     """
     ncomp = rhs_e.shape[-1]
     rhs = np.zeros((mesh.n_nodes, ncomp))
     np.add.at(rhs, mesh.cells.ravel(), rhs_e.reshape(-1, ncomp))
-    return _block_pcg(mass, rhs, rtol)
-
-
-def _block_pcg(M, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray:
-    """Jacobi-preconditioned CG on all columns of B at once (M SPD, well conditioned).
-
-    Column-wise scalars are reduced with einsum, so no BLAS threads are involved.
-    """
-    dinv = 1.0 / M.diagonal()[:, None]
-    X = np.zeros_like(B)
-    R = B.copy()
-    Z = dinv * R
-    P = Z.copy()
-    rz = np.einsum("ij,ij->j", R, Z)
-    target = rtol * np.sqrt(np.einsum("ij,ij->j", B, B))
-    for _ in range(maxiter):
-        if np.all(np.sqrt(np.einsum("ij,ij->j", R, R)) <= target):
-            return X
-        MP = M @ P
-        pmp = np.einsum("ij,ij->j", P, MP)
-        alpha = np.divide(rz, pmp, out=np.zeros_like(rz), where=pmp > 0)
-        X += alpha * P
-        R -= alpha * MP
-        Z = dinv * R
-        rz_new = np.einsum("ij,ij->j", R, Z)
-        beta = np.divide(rz_new, rz, out=np.zeros_like(rz), where=rz > 0)
-        rz = rz_new
-        P = Z + beta * P
-    raise FESolverError(f"L2 projection: CG on the mass matrix did not converge in {maxiter} iterations")
+    return block_pcg(mass, rhs, rtol)
 
 
 class StressRecovery:

@@ -1,5 +1,6 @@
 """Stress invariants, strain energy and element maxima against closed forms."""
 import numpy as np
+import pytest
 
 import fe
 
@@ -81,3 +82,24 @@ def test_element_pass_against_numpy_forms():
     rhs = np.zeros((mesh.n_nodes, 6))
     np.add.at(rhs, mesh.cells.ravel(), np.einsum("qa,eq,eqc->eac", n, w, fe.stress.to_voigt(sig)).reshape(-1, 6))
     assert np.allclose(recovery.mass @ fe.stress.to_voigt(res.nodal), rhs, rtol=0, atol=1e-9 * np.abs(rhs).max())
+
+
+def test_block_cg_against_a_direct_solve():
+    """Block CG on a P2 mass matrix with three columns (one of them zero) against SuperLU, and
+    its error when it runs out of iterations."""
+    import scipy.sparse.linalg as spla
+
+    from fe.assembly import mass_from_weights
+    from fe.block_cg import block_pcg
+    from fe.errors import FESolverError
+
+    mesh = fe.primitives.box((2.0, 1.0, 1.5), (3, 2, 3), order=2, distort=0.15)
+    recovery = fe.StressRecovery(mesh, fe.Material(207e3, 0.3))
+    mass = mass_from_weights(mesh, recovery.xi, recovery.weights)
+    b = np.random.default_rng(3).normal(size=(mesh.n_nodes, 3))
+    b[:, 1] = 0.0
+    x = block_pcg(mass, b, 1e-12)
+    exact = spla.splu(mass.tocsc()).solve(b)
+    assert np.allclose(x, exact, rtol=0, atol=1e-9 * np.abs(exact).max()) and not x[:, 1].any()
+    with pytest.raises(FESolverError, match="did not converge in 3 iterations"):
+        block_pcg(mass, b, 1e-12, maxiter=3)
