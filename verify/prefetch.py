@@ -230,11 +230,13 @@ class Handover:
         self._taken: tuple[PreparedLevel | None] | None = None
 
     def wait_for_mesh(self) -> None:
+        """Return once the level's mesh is in the cache (at once without a worker for it)."""
         self.prefetch.wait_for_mesh(self.mesh_options)
         if self.prefetch.finished(self.mesh_options):
             self.take()
 
     def take(self) -> PreparedLevel | None:
+        """The level made ready (`LevelPrefetch.take`, once), or None."""
         if self._taken is None:
             made = self.prefetch.take(self.mesh_options)
             if made is not None and self.following is not None:

@@ -210,9 +210,9 @@ def run_verification(case: Case, mesh_options: MeshOptions | None = None,
     `prepared`: the stiffness, ordering and half-solve factor of this run's first system as a
     worker may be making them ahead (`verify.prefetch.Handover`: the run waits for its mesh before
     meshing, and takes the rest once its model and stress recovery are set up; used for the same
-    mesh, else made again with a warning); the worker's timings go to the run's as ``prepared_*``. `on_squeeze` is called once, when the
-    first angle's circular-spline stage starts (`verify.verdict` starts the next level's worker
-    then, unless it started it with this level, `verify.prefetch`)."""
+    mesh, else made again with a warning); the worker's timings go to the run's as
+    ``prepared_*``. `on_squeeze` is called once, when the first angle's circular-spline stage
+    starts (`verify.verdict` starts the next level's worker then, unless the handover has)."""
     log = Progress("verify")
     timings = log.timings
     t_all = time.perf_counter()
