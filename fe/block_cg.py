@@ -18,7 +18,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import FESolverError
+from .errors import FEInputError, FESolverError
 
 __all__ = ["block_pcg"]
 
@@ -83,11 +83,13 @@ def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def block_pcg(M: sp.spmatrix, B: np.ndarray, rtol: float, maxiter: int = 2000) -> np.ndarray:
     """X (n, k) with M X = B for an SPD M (n, n) and B (n, k), every column to |r| <= rtol |b|
     (module docstring). Raises FESolverError after `maxiter` iterations."""
+    if np.ndim(B) != 2 or np.shape(B)[0] != M.shape[0]:
+        raise FEInputError("B", f"shape {np.shape(B)}", f"({M.shape[0]}, k) right-hand sides")
     M = sp.csr_matrix(M)
     indptr, indices = M.indptr.astype(np.int64), M.indices.astype(np.int64)
     data = np.ascontiguousarray(M.data, dtype=np.float64)
     dinv = 1.0 / M.diagonal()
-    r = np.array(B, dtype=np.float64, order="C", ndmin=2)
+    r = np.array(B, dtype=np.float64, order="C")
     x, mp = np.zeros_like(r), np.empty_like(r)
     p = dinv[:, None] * r
     threads = numba.get_num_threads()

@@ -103,3 +103,5 @@ def test_block_cg_against_a_direct_solve():
     assert np.allclose(x, exact, rtol=0, atol=1e-9 * np.abs(exact).max()) and not x[:, 1].any()
     with pytest.raises(FESolverError, match="did not converge in 3 iterations"):
         block_pcg(mass, b, 1e-12, maxiter=3)
+    with pytest.raises(fe.FEInputError, match="right-hand sides"):
+        block_pcg(mass, b[:, 0], 1e-12)          # one column must be given as (n, 1)
