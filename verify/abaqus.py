@@ -6,7 +6,8 @@ What the deck holds (units mm, N, MPa; node i of the mesh is node i + 1, element
   0-2 is Abaqus' 3-1), so the connectivity is written as it is; element faces S1..S4 are
   the corner triples 1-2-3, 1-4-2, 2-4-3, 3-4-1, i.e. the rows of `fe.mesh.TET_FACES`;
 - per face tag an element set, a node set and an element-face surface;
-- the material (*ELASTIC) and one *SOLID SECTION;
+- the material (*ELASTIC) and *SOLID SECTION of each body (the bearing model's race has
+  its own steel);
 - the boundary conditions exactly as the solver eliminates them: `fe.Constraints.build`
   gives u = T q + g; a prescribed DOF, or a dependent one without terms, becomes a
   *BOUNDARY line (its value in the first step), every other dependent DOF an *EQUATION
@@ -32,10 +33,19 @@ What the deck holds (units mm, N, MPa; node i of the mesh is node i + 1, element
   evenly; at a contact narrower than the faces (a tip rounding) ccx holds its integration
   points and lets nodes sink deeper whatever the slope (0.1-0.6 um measured at 50 to
   2000 E / h on the small case), which `swg crosscheck` measures and reports;
+- or, with contact="nodes", each hard `ContactPair` on a rigid obstacle as GAPUNI gap
+  elements on its slave nodes and obstacle points, the obstacle linearised at a given
+  displacement (`verify.abaqus_gaps`: the same discretisation as our solver's nodal rows),
+  and each `SurfacePair` as node-to-face gap elements from its slave nodes to their feet on
+  the master faces (a Winkler pair keeps its face-to-face law); the
+  material then carries a *PLASTIC card whose yield stress is never reached, because ccx
+  iterates a *STATIC step without NLGEOM only for a model it deems nonlinear, and the
+  force of each group of gaps is the reaction at its ground node (*NODE PRINT RF);
 - each `SpringPair` node as a SPRINGA element to a fixed node placed along the obstacle
-  normal, with the law's force-deflection table (*SPRING, NONLINEAR; zero force in tension
+  normal (at the linearisation state of a gap-element deck), with the law's force-deflection table (*SPRING, NONLINEAR; zero force in tension
   and within the clearance);
-- one *STEP per stage (*STATIC), in the order of the model's stages; a stage's contact
+- one *STEP per stage (*STATIC; a gap-element deck: the last stage only, which the
+  frictionless elastic end state depends on alone), in the order of the model's stages; a stage's contact
   pairs that the previous step did not have are added, the others removed, by
   *MODEL CHANGE, TYPE=CONTACT PAIR; output: U to the .frd, S at the integration points of
   `print_elements` and the total force of every contact pair to the .dat.
@@ -54,12 +64,27 @@ from fe.contact import Cylinder, Obstacle, PrismaticCurve, SpringPair, SurfacePa
 from fe.mesh import TET_FACES, TetMesh
 from gear.errors import InputError
 
+from .abaqus_gaps import GAP_STIFFNESS_FACTOR, gap_lines, surface_gap_lines
 from .model import FEModel
 
 PENALTY_FACTOR = 50.0
 """Default penalty slope = PENALTY_FACTOR x E / h (module docstring)."""
-SPRING_TABLE_POINTS = 24
-"""Points of the force-deflection table of a nonlinear spring law."""
+CONTACT_KINDS = ("surface", "nodes")
+"""Contact formulations of the deck: ccx's face-to-face penalty contact, or gap elements on
+the slave nodes (`verify.abaqus_gaps`)."""
+NEVER_YIELDS_MPA = 1e12
+"""Yield stress of the *PLASTIC card of a gap-element deck (module docstring)."""
+SPRING_ARM_MM = 1000.0
+"""Length (mm) of a spring element from its node to its fixed end behind the obstacle
+(`_spring_lines`): a node sliding by 0.15 mm across it lengthens it by 0.01 um."""
+SPRING_TABLE_POINTS = 80
+"""Points of the force-deflection table of a nonlinear spring law: zero, then deflections in
+geometric progression from SPRING_TABLE_FIRST x the range to the range (ratio 1.09), so that
+ccx's piecewise-linear reading of a Hertz law F = K delta^1.5 errs by 0.09 (q - 1)^2 = 8e-4
+of the force above the first point (measured on one spring: <= 6e-4 at 1, 5 and 13.6 um of
+0.05 mm; 24 even points erred by 47 % at 1 um, in the first interval, where the bearing's
+lightly loaded balls sit; ccx misreads a table of 200 pairs)."""
+SPRING_TABLE_FIRST = 1e-3
 _PER_LINE = 8
 
 
@@ -80,7 +105,10 @@ class DeckLayout:
 
     n_nodes, n_cells: the body's (node i is deck node i + 1, element j deck element j + 1);
     steps: stage names in step order; pairs: every contact pair; pairs_of_step: the pairs
-    active in each step; penalty_mpa_per_mm: the slope of each model pair; rigid_nodes:
+    active in each step (in a gap-element deck, a pair's slave is the node set of a ground
+    node and its master is empty); penalty_mpa_per_mm: the slope of each model pair (face
+    contact), gap_stiffness_n_per_mm: the gap stiffness of each model pair (gap elements);
+    contact: the formulation (CONTACT_KINDS); rigid_nodes:
     deck nodes of the rigid layers; print_elements, print_nodes: body elements and nodes
     (0-based) whose integration-point stresses and displacements go to the .dat; lines: of
     the deck; notes: one line per rigid outline.
@@ -97,6 +125,8 @@ class DeckLayout:
     print_nodes: np.ndarray
     lines: int = 0
     notes: list[str] = field(default_factory=list)
+    contact: str = "surface"
+    gap_stiffness_n_per_mm: dict[str, float] = field(default_factory=dict)
 
 
 # -- small writers ---------------------------------------------------------------------------
@@ -307,7 +337,9 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
                print_elements: np.ndarray | None = None, print_nodes: np.ndarray | None = None,
                penalty_mpa_per_mm: float | None = None, penalty_factor: float = PENALTY_FACTOR,
                chord_tol_mm: float = 2e-5, reach_mm: float = 1.0, z_margin_mm: float | None = None,
-               iterations: int = 200, spring_range_mm: float = 0.05) -> DeckLayout:
+               iterations: int = 200, spring_range_mm: float = 0.05, contact: str = "surface",
+               linearized_at_mm: np.ndarray | None = None, gap_stiffness_factor: float = GAP_STIFFNESS_FACTOR,
+               gap_reach_mm: float = 0.02) -> DeckLayout:
     """Write `model` as an Abaqus/CalculiX input deck (module docstring).
 
     Parameters
@@ -340,6 +372,19 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         Maximum equilibrium iterations per increment (*CONTROLS).
     spring_range_mm : float
         Deflection range (mm) of the force tables of spring pairs.
+    contact : {"surface", "nodes"}
+        The contacts as ccx's face-to-face penalty contact, one step per stage; or as gap
+        elements on the slave nodes (`verify.abaqus_gaps`; Winkler pairs stay face-to-face),
+        one step: the last stage.
+    linearized_at_mm : ndarray, optional
+        Displacement (n_nodes, 3) mm at which the gap elements and the springs linearise
+        the obstacles (default zero); a gap-element deck also starts ccx's iterations there
+        (*INITIAL CONDITIONS, TYPE=DISPLACEMENT).
+    gap_stiffness_factor : float
+        Gap stiffness = factor x E x h (N/mm), h the median slave-face edge.
+    gap_reach_mm : float
+        Slave nodes farther than this (mm) from their obstacle at the linearisation state
+        get no gap element.
 
     Returns
     -------
@@ -350,13 +395,19 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         raise InputError("mesh", "4-node tetrahedra", "10-node tetrahedra (C3D10) for the Abaqus export")
     if not (np.isfinite(penalty_factor) and penalty_factor > 0.0):
         raise InputError("penalty_factor", penalty_factor, "a finite number > 0")
+    if contact not in CONTACT_KINDS:
+        raise InputError("contact", contact, " or ".join(CONTACT_KINDS))
+    gaps = contact == "nodes"
+    u_lin = np.zeros((mesh.n_nodes, 3)) if linearized_at_mm is None else np.asarray(linearized_at_mm, float)
+    if u_lin.shape != (mesh.n_nodes, 3):
+        raise InputError("linearized_at_mm", f"shape {u_lin.shape}", f"({mesh.n_nodes}, 3), one row per mesh node")
     groups = dict(groups or {})
     print_elements = np.zeros(0, dtype=np.int64) if print_elements is None else np.asarray(print_elements, np.int64)
     print_nodes = np.zeros(0, dtype=np.int64) if print_nodes is None else np.asarray(print_nodes, np.int64)
     z = mesh.points[:, 2]
     margin = 0.5 * float(np.ptp(z)) if z_margin_mm is None else z_margin_mm
     z_range = (float(z.min()) - margin, float(z.max()) + margin)
-    E, nu = model.material.youngs_modulus_mpa, model.material.poisson_ratio
+    E = model.material.youngs_modulus_mpa
 
     out: list[str] = [f"*HEADING\n{title or 'verification model'} (units mm, N, MPa; written by verify.abaqus)"]
     out.append("*NODE, NSET=NALL")
@@ -374,7 +425,7 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         out += _set("ELSET", "E_PRINT", print_elements)
     if print_nodes.size:
         out += _set("NSET", "N_PRINT", print_nodes)
-    out += ["*MATERIAL, NAME=BODY", "*ELASTIC", f"{E:.10g}, {nu:.10g}", "*SOLID SECTION, ELSET=EALL, MATERIAL=BODY"]
+    out += _material_lines(model, gaps)
 
     next_node = mesh.n_nodes + 1
     next_element = mesh.n_cells + 1
@@ -389,6 +440,7 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
     pairs = _model_pairs(model)
     deck_pairs: dict[str, list[DeckPair]] = {}
     penalties: dict[str, float] = {}
+    gap_stiffness: dict[str, float] = {}
     rigid_count = 0
     rigid_fixed: list[str] = []
     notes: list[str] = []
@@ -397,9 +449,30 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         label = _name(pair.name)
         if isinstance(pair, SpringPair):
             lines, next_node, next_element = _spring_lines(pair, mesh, label, next_node, next_element,
-                                                           spring_range_mm)
+                                                           spring_range_mm, u_lin)
             body_lines += lines
             deck_pairs[pair.name] = []
+            continue
+        if gaps and isinstance(pair, SurfacePair):
+            k = gap_stiffness_factor * E * slave_face_size_mm(mesh, pair.tags)
+            lines, count, next_node, next_element = surface_gap_lines(
+                pair, mesh, label, u_mm=u_lin, stiffness_n_per_mm=k, reach_mm=gap_reach_mm, next_node=next_node,
+                next_element=next_element)
+            body_lines += lines
+            gap_stiffness[pair.name] = k
+            deck_pairs[pair.name] = []
+            notes.append(f"{pair.name}: {count} node-to-face gap elements within {gap_reach_mm} mm")
+            continue
+        if gaps and pair.foundation_modulus_mpa_per_mm is None:
+            k = gap_stiffness_factor * E * slave_face_size_mm(mesh, pair.tags)
+            lines, groups_of_pair, next_node, next_element = gap_lines(
+                pair, mesh, label, u_mm=u_lin, labels=groups.get(pair.name), stiffness_n_per_mm=k,
+                reach_mm=gap_reach_mm, next_node=next_node, next_element=next_element)
+            body_lines += lines
+            rigid_fixed += [f"{g.ground_set}, 1, 3" for g in groups_of_pair]
+            gap_stiffness[pair.name] = k
+            deck_pairs[pair.name] = [DeckPair(pair.name, g.group, g.ground_set, "") for g in groups_of_pair]
+            notes.append(f"{pair.name}: {sum(g.gaps for g in groups_of_pair)} gap elements within {gap_reach_mm} mm")
             continue
         slave_faces = np.vstack([mesh.faces(t) for t in pair.tags])
         elements, sides = face_owners(mesh, slave_faces)
@@ -463,21 +536,25 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
     if equations:
         out += ["*EQUATION", *equations]
     out += ["*BOUNDARY", *fixed_zero, *rigid_fixed]
+    if gaps and linearized_at_mm is not None:       # Newton starts from the linearisation state
+        out += ["*INITIAL CONDITIONS, TYPE=DISPLACEMENT"]
+        out += [f"{i + 1}, {k + 1}, {w:.12e}" for i, row in enumerate(u_lin) for k, w in enumerate(row) if w != 0.0]
 
-    contact = [p for ps in deck_pairs.values() for p in ps]
-    for p in contact:
-        out += [f"*CONTACT PAIR, INTERACTION=I_{_name(p.pair)}, TYPE=SURFACE TO SURFACE", f"{p.slave}, {p.master}"]
+    every_pair = [p for ps in deck_pairs.values() for p in ps]
+    for p in every_pair:
+        if p.master:                                      # a gap-element pair has no master surface
+            out += [f"*CONTACT PAIR, INTERACTION=I_{_name(p.pair)}, TYPE=SURFACE TO SURFACE", f"{p.slave}, {p.master}"]
     pairs_of_step: dict[str, list[DeckPair]] = {}
-    active = {p.slave for p in contact}
-    for index, stage in enumerate(model.stages):
+    active = {p.slave for p in every_pair}
+    for index, stage in enumerate(model.stages[-1:] if gaps else model.stages):
         wanted = [p for pair in stage.pairs for p in deck_pairs[pair.name] if not isinstance(pair, SpringPair)]
         pairs_of_step[stage.name] = wanted
         out += [f"** stage {stage.name!r}" + (f", starting from {stage.start_from!r}" if stage.start_from else ""),
                 "*STEP, INC=1000", "*STATIC", "1.0, 1.0, 1e-6, 1.0"]
-        remove = [p for p in contact if p.slave in active and p not in wanted]
+        remove = [p for p in every_pair if p.slave in active and p not in wanted]
         add = [p for p in wanted if p.slave not in active]
         for change, chosen in (("REMOVE", remove), ("ADD", add)):          # ccx: one pair per card
-            for p in chosen:
+            for p in (p for p in chosen if p.master):
                 out += [f"*MODEL CHANGE, TYPE=CONTACT PAIR, {change}", f"{p.slave}, {p.master}"]
         active = {p.slave for p in wanted}
         out += ["*CONTROLS, PARAMETERS=TIME INCREMENTATION", f"{iterations}, {iterations + 50}"]
@@ -489,27 +566,59 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
         if print_nodes.size:
             out += ["*NODE PRINT, NSET=N_PRINT", "U"]
         for p in wanted:
-            out += [f"*CONTACT PRINT, SLAVE={p.slave}, MASTER={p.master}", "CF"]
+            out += [f"*CONTACT PRINT, SLAVE={p.slave}, MASTER={p.master}", "CF"] if p.master else \
+                [f"*NODE PRINT, NSET={p.slave}", "RF"]
         out += ["*END STEP"]
     Path(path).write_text("\n".join(out) + "\n", encoding="ascii")
-    return DeckLayout(n_nodes=mesh.n_nodes, n_cells=mesh.n_cells, steps=[s.name for s in model.stages],
-                      pairs=contact, pairs_of_step=pairs_of_step, penalty_mpa_per_mm=penalties,
-                      rigid_nodes=rigid_count, print_elements=print_elements, print_nodes=print_nodes, lines=len(out), notes=notes)
+    return DeckLayout(n_nodes=mesh.n_nodes, n_cells=mesh.n_cells, steps=list(pairs_of_step),
+                      pairs=every_pair, pairs_of_step=pairs_of_step, penalty_mpa_per_mm=penalties,
+                      rigid_nodes=rigid_count, print_elements=print_elements, print_nodes=print_nodes, lines=len(out),
+                      notes=notes, contact=contact, gap_stiffness_n_per_mm=gap_stiffness)
+
+
+def _material_lines(model: FEModel, gaps: bool) -> list[str]:
+    """One *MATERIAL and *SOLID SECTION per body: the model's material on every element, or
+    with the bearing each body's own (the flexspline's first, named BODY, which the rigid
+    layers use too; the race's the bearing steel). A gap-element deck's materials carry the
+    *PLASTIC card of a yield stress never reached (module docstring)."""
+    if model.balls is None:
+        bodies = [("EALL", model.material)]
+    else:
+        part = np.asarray(model.mesh.cell_data["part"])
+        bodies = [(f"B_{_name(b.name)}", b.material) for b in model.balls.bodies.bodies]
+    lines = []
+    for k, (elset, material) in enumerate(bodies):
+        name = "BODY" if k == 0 else f"M_{elset}"
+        if elset != "EALL":
+            lines += _set("ELSET", elset, np.flatnonzero(part == k))
+        lines += [f"*MATERIAL, NAME={name}", "*ELASTIC", f"{material.youngs_modulus_mpa:.10g}, {material.poisson_ratio:.10g}"]
+        if gaps:
+            lines += ["** ccx iterates a *STATIC step without NLGEOM only for a nonlinear model: a yield stress",
+                      "** never reached makes the material formally so, for the gap elements; it stays linear elastic",
+                      "*PLASTIC", f"{NEVER_YIELDS_MPA:.3e}, 0.0"]
+        lines += [f"*SOLID SECTION, ELSET={elset}, MATERIAL={name}"]
+    return lines
 
 
 def _spring_lines(pair: SpringPair, mesh: TetMesh, label: str, next_node: int, next_element: int,
-                  range_mm: float) -> tuple[list[str], int, int]:
-    """SPRINGA elements from the pair's nodes to fixed nodes 1 mm behind their obstacle foot
-    points (so the spring acts along the obstacle normal), one element set and
+                  range_mm: float, u_mm: np.ndarray) -> tuple[list[str], int, int]:
+    """SPRINGA elements from the pair's nodes to fixed nodes SPRING_ARM_MM behind their obstacle
+    foot points (so the spring acts along the obstacle normal; ccx takes a spring's elongation
+    from its deformed length, which a node sliding by t across a short arm L lengthens by
+    t^2 / (2 L), 11 um for the bearing race's 0.15 mm at 1 mm), one element set and
     force-elongation table per node: zero force while the node's gap d + clearance is open
     (elongation above -(d + clearance)), then the law's force F(delta) in compression over
-    deflections 0..range_mm."""
+    deflections 0..range_mm. The obstacle is linearised at the displacement u* (`u_mm`,
+    zero for the undeformed body) as a gap element's (`verify.abaqus_gaps`): the spring acts
+    along the normal n* at x + u* and d = d(x + u*) - n* . u*, so that its deflection is
+    the node's exact one at u* and errs by s^2 / (2 R) a distance s from there."""
     x = mesh.points[pair.nodes]
-    d, n = pair.obstacle.evaluate(x)
-    ground = x - (d + 1.0)[:, None] * n
+    d, n = pair.obstacle.evaluate(x + u_mm[pair.nodes])
+    d = d - np.einsum("ij,ij->i", n, u_mm[pair.nodes])
+    ground = x - (d + SPRING_ARM_MM)[:, None] * n
     ids = np.arange(pair.nodes.size) + next_node
     eids = np.arange(pair.nodes.size) + next_element
-    delta = np.linspace(0.0, range_mm, SPRING_TABLE_POINTS)
+    delta = np.r_[0.0, range_mm * np.geomspace(SPRING_TABLE_FIRST, 1.0, SPRING_TABLE_POINTS - 1)]
     force = np.array([np.broadcast_to(pair.law.force_n(np.full(pair.nodes.size, s)), (pair.nodes.size,))
                       for s in delta])                                       # (points, nodes) N
     open_mm = d + pair.clearance_mm

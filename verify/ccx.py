@@ -11,7 +11,9 @@ and step; the two formats are simple and fixed:
   `stresses (elem, integ.pnt.,sxx,syy,szz,sxy,sxz,syz) for set ...` at the integration
   points, and `statistics for slave set S, master set M and time t` whose first line of six
   numbers is the total force (fx, fy, fz) on the slave surface and its moment about the
-  origin (the *CONTACT PRINT CF of a face-to-face pair). Static steps of
+  origin (the *CONTACT PRINT CF of a face-to-face pair), and `forces (fx,fy,fz) for set N
+  and time t` with one line of the node and its force per node of set N (*NODE PRINT RF).
+  Static steps of
   period 1 print the total time, so block time t belongs to step ceil(t); the last block of
   a step is its converged end state.
 
@@ -80,7 +82,7 @@ def run_ccx(deck: str | Path, threads: int = 2, timeout_s: float | None = None) 
     log = proc.stdout + proc.stderr
     (job.parent / f"{job.name}.log").write_text(log, encoding="utf-8")
     errors = [line.strip() for line in log.splitlines() if "*ERROR" in line]
-    if proc.returncode != 0 or errors or not job.with_suffix(".frd").exists():
+    if proc.returncode != 0 or errors or not deck.with_suffix(".frd").exists():
         reason = errors[0] if errors else f"exit code {proc.returncode}"
         raise CcxError(f"ccx failed on {deck.name}: {reason} (log: {job.name}.log)")
     return CcxRun(job=job, wall_s=wall, threads=threads, log_tail="\n".join(log.splitlines()[-5:]))
@@ -151,14 +153,18 @@ class DatResults:
     """Printed results of a .dat by step (1-based), last increment of each step.
 
     disp[step]: {deck node: (3,) mm}; ip_stress[step]: {deck element: (4, 3, 3) MPa};
-    contact_force[step]: {(slave, master) surface names (upper case): (3,) N on the slave}."""
+    contact_force[step]: {(slave, master) surface names (upper case): (3,) N on the slave},
+    and {(node set name (upper case), ""): (3,) N} the summed reaction forces of a node set
+    (*NODE PRINT RF; a gap-element deck's ground nodes, whose reaction is the force of their
+    gaps on the body)."""
 
     disp: dict[int, dict[int, np.ndarray]] = field(default_factory=dict)
     ip_stress: dict[int, dict[int, np.ndarray]] = field(default_factory=dict)
     contact_force: dict[int, dict[tuple[str, str], np.ndarray]] = field(default_factory=dict)
 
 
-_HEADER = re.compile(r"^\s*(displacements|stresses|statistics)\b.*?time\s+(\S+)\s*$")
+_HEADER = re.compile(r"^\s*(displacements|stresses|statistics|forces)\b.*?time\s+(\S+)\s*$")
+_NODE_SET = re.compile(r"for set\s+(\S+)\s+and time", re.IGNORECASE)
 _SURFACES = re.compile(r"slave set\s+(\S+?),?\s+master set\s+(\S+)", re.IGNORECASE)
 
 
@@ -178,6 +184,11 @@ def read_dat(path: str | Path) -> DatResults:
                     disp = out.disp.setdefault(step, {})
                 elif kind == "stresses":
                     out.ip_stress[step] = {}
+                elif kind == "forces":
+                    m = _NODE_SET.search(line)
+                    key = (m.group(1).upper(), "") if m else None
+                    if key is not None:
+                        out.contact_force.setdefault(step, {})[key] = np.zeros(3)
                 else:
                     m = _SURFACES.search(line)
                     key = (m.group(1).upper(), m.group(2).upper()) if m else None
@@ -198,6 +209,8 @@ def read_dat(path: str | Path) -> DatResults:
                 tensor = out.ip_stress[step].setdefault(element, np.zeros((4, 3, 3)))
                 for k, (i, j) in enumerate(CCX_VOIGT):
                     tensor[point - 1, i, j] = tensor[point - 1, j, i] = values[2 + k]
+            elif kind == "forces" and len(values) == 4 and key is not None:
+                out.contact_force[step][key] += values[1:]
             elif kind == "statistics" and len(values) == 6 and key is not None:
                 out.contact_force.setdefault(step, {})[key] = np.array(values[:3])
                 kind = None

@@ -2,8 +2,16 @@
 
 Runs `swg verify`'s model at wave-generator angle 0 with our solver, writes it as an Abaqus
 deck (verify.abaqus; the circular-spline pair split per tooth so that ccx prints the force
-on each), runs ccx on 2 threads and compares, per tooth row of the report (half teeth at
-symmetry cuts completed by their image, full face width):
+on each), runs ccx on 2 threads and compares. The rigid contacts in ccx (``--contact``):
+- "nodes" (default): gap elements on every slave node and obstacle point, the same
+  discretisation of the contact as our solver's rows, the obstacle relinearised at ccx's own
+  result until it stands still (verify.ccx_gap_passes), so that the comparison measures the
+  two solvers on one discrete problem;
+- "surface": ccx's face-to-face penalty contact (``--penalty-factor``), another
+  discretisation of the contact, which agrees with ours only where both have converged in
+  the mesh (the contact at a tip rounding is narrower than the faces).
+Compared per tooth row of the report (half teeth at symmetry cuts completed by their
+image, full face width):
 - contact force F_k: |F_ccx - F_ours| <= FORCE_TOL x max(F_ours, 0.1 max_j F_ours,j);
 - displacement of the tooth's tip nodes and of the bore nodes of its elements:
   max |u_ccx - u_ours| <= DISP_TOL x max |u_ours| over all compared nodes;
@@ -18,7 +26,9 @@ symmetry cuts completed by their image, full face width):
   tip rounding into the deformed faces between the nodes (`verify.tip_indentation`), in um
   per tooth. A penalty contact that lets the nodes sink deeper than PENETRATION_LIMIT_MM
   (2 % of the method's -5 um interference) is not the model's contact: a failure that names
-  the penalty factor to raise (``--penalty-factor``).
+  the option to raise (``--penalty-factor``; gap elements sink by F / k, k their stiffness);
+- with gap elements, a failure if the passes end with ccx's displacement still moving by
+  more than CHANGE_TOL_MM.
 Writes crosscheck.json, crosscheck.md, crosscheck.png and the deck with ccx's output files
 into results/<name>/; exit code 1 if a difference is above its tolerance, 2 if ccx is
 missing or fails.
@@ -39,9 +49,10 @@ from fe.mesh import TetMesh
 from fe.stress import strain_at, von_mises
 from mesh import BORE_FACE_TAG, TOOTH_FACE_TAGS
 
-from .abaqus import DeckLayout, face_owners, write_deck
+from .abaqus import CONTACT_KINDS, DeckLayout, face_owners, write_deck
 from .case import read_case
 from .ccx import CCX_C3D10_POINTS, CcxError, DatResults, read_dat, read_frd, run_ccx
+from .ccx_gap_passes import CHANGE_TOL_MM, GapPass, GapRun, run_gap_passes
 from .exit_codes import EXIT_ERROR, EXIT_MARGIN, EXIT_OK
 from .export_command import add_penalty_argument, tooth_groups
 from .model import CIRCULAR_SPLINE_STAGE, FEModel, build_model
@@ -88,6 +99,9 @@ def add_crosscheck_arguments(p: argparse.ArgumentParser) -> None:
     add_mesh_arguments(p)
     p.add_argument("--threads", type=int, default=2, help="ccx threads (OMP_NUM_THREADS, default 2)")
     p.add_argument("--json", action="store_true", help="print only crosscheck.json on stdout")
+    p.add_argument("--contact", choices=CONTACT_KINDS, default="nodes",
+                   help="ccx's rigid contacts: gap elements on the slave nodes, relinearised until converged "
+                        "(default), or face-to-face penalty contact (surface)")
     add_penalty_argument(p)
 
 
@@ -108,14 +122,14 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
             u_ccx_mm: np.ndarray) -> list[ToothComparison]:
     """The tooth rows of our run against ccx's last step (module docstring); `u_ccx_mm`
     (n_nodes, 3) is ccx's displacement of every body node (its .frd)."""
-    mesh = model.mesh
+    body = v.mesh                       # the flexspline: the model's first nodes and elements
     state = v.angles[0]
     step = len(layout.steps)
     teeth_f = v.case.design.teeth_flexspline
     extent = str(v.extent)
-    cell_tooth = np.asarray(mesh.cell_data["tooth"], dtype=np.int64)
-    surface_tooth = node_tooth_index(mesh)
-    ours_f = state.contact.surfaces[CIRCULAR_SPLINE_STAGE].nodal_forces
+    cell_tooth = np.asarray(body.cell_data["tooth"], dtype=np.int64)
+    surface_tooth = node_tooth_index(body)
+    ours_f = state.contact.surfaces[CIRCULAR_SPLINE_STAGE].nodal_forces[:body.n_nodes]
     ours_by_tooth = {int(k): ours_f[surface_tooth == k].sum(axis=0) for k in np.unique(cell_tooth)}
     forces = dat.contact_force.get(step, {})
     ccx_by_tooth = {int(k): np.zeros(3) for k in ours_by_tooth}
@@ -130,17 +144,16 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
     nodes = layout.print_nodes
     u_ccx = np.array([disp.get(int(n) + 1, np.full(3, np.nan)) for n in nodes]).reshape(-1, 3)
     node_diff = np.linalg.norm(u_ccx - u_ours[nodes], axis=1)
-    node_cell_tooth = np.full(mesh.n_nodes, -1, dtype=np.int64)
-    node_cell_tooth[mesh.cells.ravel()] = np.repeat(cell_tooth, mesh.cells.shape[1])
+    node_cell_tooth = np.full(body.n_nodes, -1, dtype=np.int64)
+    node_cell_tooth[body.cells.ravel()] = np.repeat(cell_tooth, body.cells.shape[1])
 
     elements = layout.print_elements
-    eps, _ = strain_at(mesh, state.contact.u, CCX_C3D10_POINTS)
+    eps, _ = strain_at(body, state.contact.u, CCX_C3D10_POINTS)
     vm_ours = von_mises(model.material.stress(eps[elements])).max(axis=1)
     ip = dat.ip_stress.get(step, {})
     vm_ccx = np.array([von_mises(ip[int(e) + 1]).max() if int(e) + 1 in ip else np.nan for e in elements])
     el_tooth = cell_tooth[elements]
 
-    body = v.mesh                                     # the flexspline: the model's first nodes
     u_ccx_body = np.asarray(u_ccx_mm, dtype=float)[:body.n_nodes].ravel()
     obstacle = next(p.obstacle for s in model.stages for p in s.pairs if p.name == CIRCULAR_SPLINE_STAGE)
     held = {"penetration_ours": node_penetration_mm(body, obstacle, state.contact.u),
@@ -169,8 +182,9 @@ def compare(v: Verification, model: FEModel, layout: DeckLayout, dat: DatResults
     return out
 
 
-def failures(rows: list[ToothComparison], u_scale_mm: float) -> list[str]:
-    """The differences above their tolerances (module docstring), one line each."""
+def failures(rows: list[ToothComparison], u_scale_mm: float, remedy: str = "raise --penalty-factor") -> list[str]:
+    """The differences above their tolerances (module docstring), one line each; `remedy`
+    ends the line of a ccx contact that lets the nodes sink too deep."""
     f_max = max((r.force_ours_n for r in rows), default=0.0)
     s_max = np.nanmax([r.fillet_ours_mpa for r in rows] + [0.0])
     bad = []
@@ -188,8 +202,16 @@ def failures(rows: list[ToothComparison], u_scale_mm: float) -> list[str]:
         if worst is not None and getattr(worst, field) > limit_um:
             bad.append(f"{code}: tooth-face nodes {getattr(worst, field):.3g} um inside the circular spline (tooth "
                        f"{worst.tooth}; limit {limit_um:.3g} um, 2 % of the interference"
-                       + ("): raise --penalty-factor" if code == "ccx" else ")"))
+                       + (f"): {remedy}" if code == "ccx" else ")"))
     return bad
+
+
+def model_displacement_mm(v: Verification) -> np.ndarray:
+    """Our displacement (n_nodes, 3) mm of every node of the model's mesh at angle 0: the
+    flexspline's, then the bearing's outer race's (the bearing model's merged mesh)."""
+    state = v.angles[0]
+    u = state.contact.u.reshape(-1, 3)
+    return u if state.bearing is None else np.vstack([u, np.asarray(state.bearing.race_u).reshape(-1, 3)])
 
 
 def output_sets(v: Verification) -> tuple[np.ndarray, np.ndarray]:
@@ -198,7 +220,7 @@ def output_sets(v: Verification) -> tuple[np.ndarray, np.ndarray]:
     nodes = np.union1d(mesh.tag_nodes(TIP_TAG), mesh.tag_nodes(BORE_FACE_TAG))
     elements, _ = face_owners(mesh, mesh.faces(FILLET_TAG))
     elements = np.unique(elements)
-    forces = np.linalg.norm(v.angles[0].contact.nodal_forces, axis=1)
+    forces = np.linalg.norm(v.angles[0].contact.nodal_forces[:mesh.n_nodes], axis=1)     # the flexspline's
     loaded = mesh.points[forces > 1e-9 * max(forces.max(), 1e-300)]
     if loaded.size:
         dist = cKDTree(loaded).query(mesh.points[mesh.cells[elements]].reshape(-1, 3))[0]
@@ -210,7 +232,7 @@ def format_markdown(name: str, rows: list[ToothComparison], summary: dict, bad: 
     lines = [f"# Cross-check of {name} with CalculiX", "",
              f"ccx {summary['ccx_s']:.1f} s ({summary['threads']} threads) vs ours {summary['ours_s']:.1f} s "
              f"(ratio {summary['ratio']:.2f}); max |u| {summary['u_max_mm'] * 1e3:.2f} um", "",
-             f"Penalty slope of the rigid contacts (ccx): {summary['penalty_factor']:g} E / h.", "",
+             _ccx_contact_line(summary), "",
              "| tooth | phi [deg] | force ours [N] | force ccx [N] | diff [%] | tip/bore du [um] | "
              "fillet vM ours [MPa] | fillet vM ccx [MPa] | diff [%] | nodes inside ours / ccx [um] | "
              "tip indentation ours / ccx [um] |",
@@ -248,6 +270,42 @@ def plot_crosscheck(path: Path, rows: list[ToothComparison], name: str) -> None:
     plt.close(fig)
 
 
+def _ccx_contact_line(summary: dict) -> str:
+    if summary["contact"] == "surface":
+        return f"Rigid contacts in ccx: face-to-face penalty contact, slope {summary['penalty_factor']:g} E / h."
+    passes = ", ".join(f"{p['ccx_s']:.1f} s / {p['change_mm'] * 1e3:.4f} um" for p in summary["ccx_passes"])
+    return ("Rigid contacts in ccx: gap elements on the slave nodes and obstacle points (stiffness "
+            + ", ".join(f"{k:.4g} N/mm" for k in summary["gap_stiffness_n_per_mm"].values())
+            + "), the obstacles linearised at our solution, then at ccx's own result; passes (time / largest "
+            f"displacement change): {passes}" + ("" if summary["ccx_converged"] else " (not converged)") + ".")
+
+
+def _run_ccx_model(args: argparse.Namespace, v: Verification, model: FEModel, deck: Path,
+                   nodes: np.ndarray, elements: np.ndarray) -> tuple[GapRun, dict]:
+    """ccx on `model` with the contact of ``--contact``: the last (or only) pass and the
+    summary fields of the ccx side."""
+    groups = tooth_groups(model)
+    if args.contact == "nodes":
+        gap_run = run_gap_passes(model, deck, model_displacement_mm(v), groups=groups, print_elements=elements,
+                                 print_nodes=nodes, threads=args.threads,
+                                 progress=None if args.quiet else
+                                 lambda text: print(f"swg crosscheck: {text}", file=sys.stderr))
+        layout = gap_run.layout
+    else:
+        layout = write_deck(model, deck, title=f"swg crosscheck {v.case.name}", groups=groups,
+                            print_elements=elements, print_nodes=nodes, penalty_factor=args.penalty_factor)
+        run = run_ccx(deck, threads=args.threads)
+        frd = read_frd(deck.with_suffix(".frd"), layout.n_nodes)
+        gap_run = GapRun(layout, read_dat(deck.with_suffix(".dat")), frd.disp[max(frd.disp)],
+                         [GapPass(run.wall_s, float("nan"))], True)         # one run, nothing relinearised
+    fields = {"contact": args.contact, "threads": args.threads, "ccx_s": gap_run.ccx_s,
+              "penalty_mpa_per_mm": layout.penalty_mpa_per_mm, "penalty_factor": args.penalty_factor,
+              "gap_stiffness_n_per_mm": layout.gap_stiffness_n_per_mm,
+              "ccx_passes": [{"ccx_s": p.ccx_s, "change_mm": p.change_mm} for p in gap_run.passes],
+              "ccx_converged": gap_run.converged, "change_tol_mm": CHANGE_TOL_MM}
+    return gap_run, fields
+
+
 def run_crosscheck(args: argparse.Namespace) -> int:
     case = read_case(args.case)
     t0 = time.perf_counter()
@@ -257,23 +315,22 @@ def run_crosscheck(args: argparse.Namespace) -> int:
     nodes, elements = output_sets(v)
     with ResultFolder(args.out, case.name) as folder:
         deck = folder.path(f"{case.name}.inp")
-        layout = write_deck(model, deck, title=f"swg crosscheck {case.name}", groups=tooth_groups(model),
-                            print_elements=elements, print_nodes=nodes, penalty_factor=args.penalty_factor)
         try:
-            run = run_ccx(deck, threads=args.threads)
+            ccx, fields = _run_ccx_model(args, v, model, deck, nodes, elements)
         except CcxError as err:
             print(f"swg crosscheck: error: {err}", file=sys.stderr)
             return EXIT_ERROR
         for suffix in (".dat", ".frd", ".sta", ".cvg", ".log"):
             if (produced := deck.with_suffix(suffix)).exists():
                 folder.written.append(produced.name)
-        frd = read_frd(deck.with_suffix(".frd"), layout.n_nodes)
-        rows = compare(v, model, layout, read_dat(deck.with_suffix(".dat")), frd.disp[max(frd.disp)])
+        rows = compare(v, model, ccx.layout, ccx.dat, ccx.u_ccx_mm)
         u_max = float(np.abs(v.angles[0].contact.u).max())
-        bad = failures(rows, u_max)
-        summary = {"case": case.name, "ours_s": ours_s, "ccx_s": run.wall_s, "threads": run.threads,
-                   "ratio": run.wall_s / ours_s, "u_max_mm": u_max, "penalty_mpa_per_mm": layout.penalty_mpa_per_mm,
-                   "penalty_factor": args.penalty_factor,
+        remedy = "raise --penalty-factor" if args.contact == "surface" else "stiffer gap elements"
+        bad = failures(rows, u_max, remedy)
+        if not ccx.converged:
+            bad.append(f"ccx: the gap-element passes end with the displacement still moving by "
+                       f"{ccx.passes[-1].change_mm * 1e3:.3g} um (tolerance {CHANGE_TOL_MM * 1e3:.3g} um)")
+        summary = {"case": case.name, "ours_s": ours_s, **fields, "ratio": ccx.ccx_s / ours_s, "u_max_mm": u_max,
                    "tolerances": {"force": FORCE_TOL, "displacement": DISP_TOL, "fillet_von_mises": STRESS_TOL,
                                   "patch_clearance_mm": PATCH_CLEARANCE_MM,
                                   "penetration_um": 1e3 * PENETRATION_LIMIT_MM},
@@ -284,4 +341,3 @@ def run_crosscheck(args: argparse.Namespace) -> int:
         plot_crosscheck(folder.path("crosscheck.png"), rows, case.name)
     print(to_json(summary) if args.json else text)
     return EXIT_MARGIN if bad else EXIT_OK
-

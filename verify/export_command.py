@@ -50,16 +50,26 @@ def case_model(case: Case, cache_dir: Path | None) -> FEModel:
     return build_model(pair, mesh, case.settings, report.extent.kind, 0.0, report.plane_strain)
 
 
+NO_TOOTH = np.iinfo(np.int64).min
+"""Group label of the elements of a body without teeth (the bearing's race)."""
+
+
 def tooth_groups(model: FEModel) -> dict[str, np.ndarray]:
-    """The circular-spline pair split per flexspline tooth (the mesh's cell data "tooth")."""
-    return {CIRCULAR_SPLINE_STAGE: np.asarray(model.mesh.cell_data["tooth"], dtype=np.int64)}
+    """The circular-spline pair split per flexspline tooth: a label per element of the model's
+    mesh, the flexspline's cell data "tooth", NO_TOOTH on the race's elements (after the
+    flexspline's in the bearing model's merged mesh; they own no tooth face)."""
+    flexspline = model.mesh if model.balls is None else model.balls.bodies.bodies[0].mesh
+    labels = np.full(model.mesh.n_cells, NO_TOOTH, dtype=np.int64)
+    labels[:flexspline.n_cells] = np.asarray(flexspline.cell_data["tooth"], dtype=np.int64)
+    return {CIRCULAR_SPLINE_STAGE: labels}
 
 
 def layout_dict(layout: DeckLayout, deck: str) -> dict:
     """export.json: the deck's steps, pairs and rigid outlines."""
     return {"deck": deck, "nodes": layout.n_nodes, "elements": layout.n_cells, "lines": layout.lines,
             "steps": layout.steps, "rigid_nodes": layout.rigid_nodes,
-            "penalty_mpa_per_mm": layout.penalty_mpa_per_mm, "rigid_outlines": layout.notes,
+            "contact": layout.contact, "penalty_mpa_per_mm": layout.penalty_mpa_per_mm,
+            "gap_stiffness_n_per_mm": layout.gap_stiffness_n_per_mm, "rigid_outlines": layout.notes,
             "contact_pairs": [{"pair": p.pair, "group": p.group, "slave": p.slave, "master": p.master}
                               for p in layout.pairs]}
 
