@@ -302,6 +302,22 @@ def test_gap_elements_against_our_contact(tmp_path):
     assert np.max(np.abs(run.u_ccx_mm - u_ours)) <= 1e-3 * np.max(np.abs(u_ours))
 
 
+def _ours_and_ccx(tmp_path: Path, mesh: fe.TetMesh, material: fe.Material, constraints: fe.Constraints,
+                  pair) -> tuple[np.ndarray, object]:
+    """One contact pair on a small model: our displacement (n, 3) mm and ccx's gap-element
+    passes (`verify.ccx_gap_passes`) started from zero displacement."""
+    from verify.ccx_gap_passes import run_gap_passes
+
+    model = FEModel(mesh=mesh, material=material, constraints=constraints, extent=ExtentKind.QUARTER,
+                    wg_angle_rad=0.0, stages=(Stage(name=pair.name, pairs=(pair,), options=ContactOptions()),),
+                    n_flexspline_nodes=mesh.n_nodes)
+    ours = fe.contact.solve_contact(mesh, fe.LinearSystem(fe.assemble_stiffness(mesh, material), constraints),
+                                    np.zeros(mesh.n_dofs), pair).u.reshape(-1, 3)
+    run = run_gap_passes(model, tmp_path / f"{pair.name}.inp", np.zeros((mesh.n_nodes, 3)), groups={},
+                         print_elements=np.zeros(0, np.int64), print_nodes=np.zeros(0, np.int64))
+    return ours, run
+
+
 @needs_ccx
 @pytest.mark.parametrize("upper_cells_x", [3, 2], ids=["matching", "non-matching"])
 def test_two_body_gap_elements(tmp_path, upper_cells_x):
@@ -314,8 +330,6 @@ def test_two_body_gap_elements(tmp_path, upper_cells_x):
     nodal rows solve the same discrete problem: they agree to 1e-4 of the 5 um. On matching
     faces both are the closed form to 1e-4; on non-matching quadratic faces node-to-face
     contact does not pass the patch test, and both part from it by the same 2 % (measured)."""
-    from verify.ccx_gap_passes import run_gap_passes
-
     lower = box((1.0, 1.0, 0.5), (3, 3, 2), order=2)
     upper = box((1.0, 1.0, 0.5), (upper_cells_x, 3, 2), order=2)
     upper = fe.TetMesh(upper.points + [0.0, 1.001, 0.0], upper.cells, upper.face_tags)
@@ -327,13 +341,7 @@ def test_two_body_gap_elements(tmp_path, upper_cells_x):
     top = mesh.tag_nodes("upper/ymax")
     constraints.prescribe(top, np.tile([0.0, -5e-3, 0.0], (top.size, 1)), components=(1,))
     pair = fe.contact.SurfacePair("upper/ymin", "lower/ymax", name="stack", rows=fe.contact.RowKind.NODAL)
-    model = FEModel(mesh=mesh, material=material, constraints=constraints, extent=ExtentKind.QUARTER,
-                    wg_angle_rad=0.0, stages=(Stage(name="stack", pairs=(pair,), options=ContactOptions()),),
-                    n_flexspline_nodes=mesh.n_nodes)
-    ours = fe.contact.solve_contact(mesh, fe.LinearSystem(fe.assemble_stiffness(mesh, material), constraints),
-                                    np.zeros(mesh.n_dofs), pair).u.reshape(-1, 3)
-    run = run_gap_passes(model, tmp_path / "stack.inp", np.zeros((mesh.n_nodes, 3)), groups={},
-                         print_elements=np.zeros(0, np.int64), print_nodes=np.zeros(0, np.int64))
+    ours, run = _ours_and_ccx(tmp_path, mesh, material, constraints, pair)
     deck = (tmp_path / "stack.inp").read_text()
     assert run.converged and "GAPUNI" in deck and "*CONTACT PAIR" not in deck
     assert np.max(np.abs(run.u_ccx_mm - ours)) <= 1e-4 * 5e-3
@@ -349,8 +357,6 @@ def test_hertz_springs_against_our_contact(tmp_path):
     0.5 um, its top pushed down 10 um, on symmetry planes x = 0 and z = 0: the deck's spring
     elements (their force-deflection table, fixed ends SPRING_ARM_MM behind the plane) give
     ccx our displacement to 1e-3 (the table's piecewise-linear reading of the law: 8e-4)."""
-    from verify.ccx_gap_passes import run_gap_passes
-
     mesh = box((1.0, 1.0, 0.5), (3, 3, 2), order=2)
     material = fe.Material(206000.0, 0.3)
     constraints = fe.Constraints(mesh)
@@ -362,13 +368,7 @@ def test_hertz_springs_against_our_contact(tmp_path):
     springs = fe.contact.SpringPair(fe.contact.Plane(point=(0.0, -1e-3, 0.0), normal=(0.0, 1.0, 0.0)), bottom,
                                     fe.contact.PowerLaw(np.full(bottom.size, 2e5 / bottom.size)), name="balls",
                                     clearance_mm=5e-4)
-    model = FEModel(mesh=mesh, material=material, constraints=constraints, extent=ExtentKind.QUARTER,
-                    wg_angle_rad=0.0, stages=(Stage(name="balls", pairs=(springs,), options=ContactOptions()),),
-                    n_flexspline_nodes=mesh.n_nodes)
-    ours = fe.contact.solve_contact(mesh, fe.LinearSystem(fe.assemble_stiffness(mesh, material), constraints),
-                                    np.zeros(mesh.n_dofs), springs).u.reshape(-1, 3)
-    run = run_gap_passes(model, tmp_path / "springs.inp", np.zeros((mesh.n_nodes, 3)), groups={},
-                         print_elements=np.zeros(0, np.int64), print_nodes=np.zeros(0, np.int64))
+    ours, run = _ours_and_ccx(tmp_path, mesh, material, constraints, springs)
     compression = -ours[bottom, 1] - 1.5e-3
     assert run.converged and 1e-3 < compression.min() and compression.max() < 8.5e-3      # springs loaded
     assert np.max(np.abs(run.u_ccx_mm - ours)) <= 1e-3 * np.max(np.abs(ours))
