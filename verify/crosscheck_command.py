@@ -51,7 +51,7 @@ from mesh import BORE_FACE_TAG, TOOTH_FACE_TAGS
 
 from .abaqus import CONTACT_KINDS, DeckLayout, face_owners, write_deck
 from .case import read_case
-from .ccx import CCX_C3D10_POINTS, CcxError, DatResults, read_dat, read_frd, run_ccx
+from .ccx import CCX_C3D10_POINTS, CcxError, DatResults, ccx_executable, read_dat, read_frd, run_ccx
 from .ccx_gap_passes import CHANGE_TOL_MM, GapPass, GapRun, run_gap_passes
 from .exit_codes import EXIT_ERROR, EXIT_MARGIN, EXIT_OK
 from .export_command import add_penalty_argument, tooth_groups
@@ -308,36 +308,39 @@ def _run_ccx_model(args: argparse.Namespace, v: Verification, model: FEModel, de
 
 def run_crosscheck(args: argparse.Namespace) -> int:
     case = read_case(args.case)
+    if ccx_executable() is None:                      # before our run, not after it
+        print("swg crosscheck: error: ccx not found on PATH (apt-get install calculix-ccx)", file=sys.stderr)
+        return EXIT_ERROR
     t0 = time.perf_counter()
     v = run_verification(case, cache_dir=cache_dir_of(args))
     ours_s = time.perf_counter() - t0
     model = build_model(v.pair, v.mesh, v.settings, v.extent, 0.0, v.mesh_report.plane_strain)
     nodes, elements = output_sets(v)
-    with ResultFolder(args.out, case.name) as folder:
-        deck = folder.path(f"{case.name}.inp")
-        try:
+    try:                                  # a failed ccx run leaves no result folder behind
+        with ResultFolder(args.out, case.name) as folder:
+            deck = folder.path(f"{case.name}.inp")
             ccx, fields = _run_ccx_model(args, v, model, deck, nodes, elements)
-        except CcxError as err:
-            print(f"swg crosscheck: error: {err}", file=sys.stderr)
-            return EXIT_ERROR
-        for suffix in (".dat", ".frd", ".sta", ".cvg", ".log"):
-            if (produced := deck.with_suffix(suffix)).exists():
-                folder.written.append(produced.name)
-        rows = compare(v, model, ccx.layout, ccx.dat, ccx.u_ccx_mm)
-        u_max = float(np.abs(v.angles[0].contact.u).max())
-        remedy = "raise --penalty-factor" if args.contact == "surface" else "stiffer gap elements"
-        bad = failures(rows, u_max, remedy)
-        if not ccx.converged:
-            bad.append(f"ccx: the gap-element passes end with the displacement still moving by "
-                       f"{ccx.passes[-1].change_mm * 1e3:.3g} um (tolerance {CHANGE_TOL_MM * 1e3:.3g} um)")
-        summary = {"case": case.name, "ours_s": ours_s, **fields, "ratio": ccx.ccx_s / ours_s, "u_max_mm": u_max,
-                   "tolerances": {"force": FORCE_TOL, "displacement": DISP_TOL, "fillet_von_mises": STRESS_TOL,
-                                  "patch_clearance_mm": PATCH_CLEARANCE_MM,
-                                  "penetration_um": 1e3 * PENETRATION_LIMIT_MM},
-                   "passed": not bad, "failures": bad, "teeth": [r.to_dict() for r in rows]}
-        folder.write_json("crosscheck.json", summary)
-        text = format_markdown(case.name, rows, summary, bad)
-        folder.write_text("crosscheck.md", text)
-        plot_crosscheck(folder.path("crosscheck.png"), rows, case.name)
+            for suffix in (".dat", ".frd", ".sta", ".cvg", ".log"):
+                if (produced := deck.with_suffix(suffix)).exists():
+                    folder.written.append(produced.name)
+            rows = compare(v, model, ccx.layout, ccx.dat, ccx.u_ccx_mm)
+            u_max = float(np.abs(v.angles[0].contact.u).max())
+            remedy = "raise --penalty-factor" if args.contact == "surface" else "stiffer gap elements"
+            bad = failures(rows, u_max, remedy)
+            if not ccx.converged:
+                bad.append(f"ccx: the gap-element passes end with the displacement still moving by "
+                           f"{ccx.passes[-1].change_mm * 1e3:.3g} um (tolerance {CHANGE_TOL_MM * 1e3:.3g} um)")
+            summary = {"case": case.name, "ours_s": ours_s, **fields, "ratio": ccx.ccx_s / ours_s, "u_max_mm": u_max,
+                       "tolerances": {"force": FORCE_TOL, "displacement": DISP_TOL, "fillet_von_mises": STRESS_TOL,
+                                      "patch_clearance_mm": PATCH_CLEARANCE_MM,
+                                      "penetration_um": 1e3 * PENETRATION_LIMIT_MM},
+                       "passed": not bad, "failures": bad, "teeth": [r.to_dict() for r in rows]}
+            folder.write_json("crosscheck.json", summary)
+            text = format_markdown(case.name, rows, summary, bad)
+            folder.write_text("crosscheck.md", text)
+            plot_crosscheck(folder.path("crosscheck.png"), rows, case.name)
+    except CcxError as err:
+        print(f"swg crosscheck: error: {err}", file=sys.stderr)
+        return EXIT_ERROR
     print(to_json(summary) if args.json else text)
     return EXIT_MARGIN if bad else EXIT_OK

@@ -183,6 +183,18 @@ def test_crosscheck_command_on_the_small_case(tmp_path, seed_cache):
         assert (folder / name).is_file()
 
 
+def test_crosscheck_without_ccx_exits_2_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """Without ccx on PATH, `swg crosscheck` says so in one line and exits 2 before running
+    our solver, leaving no result folder."""
+    from verify.cli import main
+
+    monkeypatch.setattr("verify.crosscheck_command.ccx_executable", lambda: None)
+    assert main(["crosscheck", str(SMALL), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "ccx not found" in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_export_command_on_the_bearing_model(tmp_path, seed_cache):
     """`swg export` on the small case as it stands (the default wave generator: the bearing,
     whose race is a second body of the merged mesh): exit 0, and the deck holds both bodies'
