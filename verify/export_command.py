@@ -13,8 +13,6 @@ import numpy as np
 
 from gear.checks import design_findings, require_feasible
 from gear.gap import MeshingPair
-from gear.profile import flexspline_section
-from mesh import build_flexspline_mesh
 
 from .abaqus import PENALTY_FACTOR, DeckLayout, write_deck
 from .case import Case, read_case
@@ -22,6 +20,7 @@ from .exit_codes import EXIT_OK
 from .gap_command import positive_float
 from .model import CIRCULAR_SPLINE_STAGE, FEModel, build_model
 from .output import ResultFolder, to_json
+from .run import level_mesh
 from .verify_command import add_mesh_arguments, cache_dir_of
 
 FORMATS = ("inp",)
@@ -45,8 +44,7 @@ def case_model(case: Case, cache_dir: Path | None) -> FEModel:
     """The FE model `swg verify` builds first for `case` (angle 0, the case's extent)."""
     pair = MeshingPair.from_design(case.design)
     require_feasible(design_findings(case.design, pair))
-    mesh, report = build_flexspline_mesh(flexspline_section(case.design), case.mesh, name=case.name,
-                                         cache_dir=cache_dir)
+    mesh, report = level_mesh(case, None, cache_dir, 1)            # graded as verify's (verify.grading)
     return build_model(pair, mesh, case.settings, report.extent.kind, 0.0, report.plane_strain)
 
 

@@ -212,6 +212,14 @@ def test_export_command_on_the_bearing_model(tmp_path, seed_cache):
     summary = json.loads((folder / "export.json").read_text())
     c3d10 = [e for e in data["elements"].values() if len(e) == 10]
     assert len(c3d10) == summary["elements"] and summary["nodes"] < len(data["nodes"])
+    from gear.gap import MeshingPair
+    from verify.case import read_case
+    from verify.run import first_model, level_mesh
+
+    case = read_case(SMALL)                                   # the mesh `swg verify` solves (graded ring)
+    mesh, report = level_mesh(case, None, tmp_path / ".cache", 1)
+    verified = first_model(case, MeshingPair.from_design(case.design), mesh, report, np.zeros(1))
+    assert summary["nodes"] == verified.mesh.n_nodes and summary["elements"] == verified.mesh.n_cells
     pairs = summary["contact_pairs"]
     teeth = {p["group"] for p in pairs if p["pair"] == "circular_spline"}
     assert len(teeth) >= 20 and all(isinstance(t, int) and abs(t) < 100 for t in teeth)
