@@ -453,26 +453,23 @@ def write_deck(model: FEModel, path: str | Path, *, title: str = "", groups: Map
             body_lines += lines
             deck_pairs[pair.name] = []
             continue
-        if gaps and isinstance(pair, SurfacePair):
+        if gaps and (isinstance(pair, SurfacePair) or pair.foundation_modulus_mpa_per_mm is None):
             k = gap_stiffness_factor * E * slave_face_size_mm(mesh, pair.tags)
-            lines, count, next_node, next_element = surface_gap_lines(
-                pair, mesh, label, u_mm=u_lin, stiffness_n_per_mm=k, reach_mm=gap_reach_mm, next_node=next_node,
-                next_element=next_element)
-            body_lines += lines
             gap_stiffness[pair.name] = k
-            deck_pairs[pair.name] = []
-            notes.append(f"{pair.name}: {count} node-to-face gap elements within {gap_reach_mm} mm")
-            continue
-        if gaps and pair.foundation_modulus_mpa_per_mm is None:
-            k = gap_stiffness_factor * E * slave_face_size_mm(mesh, pair.tags)
-            lines, groups_of_pair, next_node, next_element = gap_lines(
-                pair, mesh, label, u_mm=u_lin, labels=groups.get(pair.name), stiffness_n_per_mm=k,
-                reach_mm=gap_reach_mm, next_node=next_node, next_element=next_element)
+            where = dict(u_mm=u_lin, stiffness_n_per_mm=k, reach_mm=gap_reach_mm, next_node=next_node,
+                         next_element=next_element)
+            if isinstance(pair, SurfacePair):
+                lines, count, next_node, next_element = surface_gap_lines(pair, mesh, label, **where)
+                deck_pairs[pair.name] = []
+                notes.append(f"{pair.name}: {count} node-to-face gap elements within {gap_reach_mm} mm")
+            else:
+                lines, groups_of_pair, next_node, next_element = gap_lines(pair, mesh, label, labels=groups.get(
+                    pair.name), **where)
+                rigid_fixed += [f"{g.ground_set}, 1, 3" for g in groups_of_pair]
+                deck_pairs[pair.name] = [DeckPair(pair.name, g.group, g.ground_set, "") for g in groups_of_pair]
+                notes.append(f"{pair.name}: {sum(g.gaps for g in groups_of_pair)} gap elements within "
+                             f"{gap_reach_mm} mm")
             body_lines += lines
-            rigid_fixed += [f"{g.ground_set}, 1, 3" for g in groups_of_pair]
-            gap_stiffness[pair.name] = k
-            deck_pairs[pair.name] = [DeckPair(pair.name, g.group, g.ground_set, "") for g in groups_of_pair]
-            notes.append(f"{pair.name}: {sum(g.gaps for g in groups_of_pair)} gap elements within {gap_reach_mm} mm")
             continue
         slave_faces = np.vstack([mesh.faces(t) for t in pair.tags])
         elements, sides = face_owners(mesh, slave_faces)

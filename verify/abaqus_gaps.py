@@ -74,7 +74,7 @@ class _Gaps:
     lines: list[str]
 
 
-def _slave_faces(pair: ContactPair, mesh: TetMesh) -> np.ndarray:
+def _slave_faces(pair: ContactPair | SurfacePair, mesh: TetMesh) -> np.ndarray:
     return np.vstack([mesh.faces(t) for t in _tag_tuple(pair.tags)])
 
 
@@ -167,7 +167,7 @@ def surface_gap_lines(pair: SurfacePair, mesh: TetMesh, label: str, *, u_mm: np.
     (`_feet`) and a gap (c, s) that keeps it outside, (x_s + u_s - x_m(u)) . n_m >= 0,
     linearised at u*: clearance g* - n_m . (u_s* - u_c*), direction n_m. Returns the lines,
     the number of gaps, and the next free node and element numbers."""
-    nodes = np.unique(np.vstack([mesh.faces(t) for t in _tag_tuple(pair.tags)]))
+    nodes = np.unique(_slave_faces(pair, mesh))
     feet, near = _feet(mesh, _tag_tuple(pair.master_tags), mesh.points[nodes] + u_mm[nodes], u_mm, reach_mm,
                        next_node)
     slave = nodes[near]
